@@ -1,0 +1,3 @@
+"""dexfactory: a dataset factory for dexterous robot hands."""
+
+__version__ = "0.1.0"
