@@ -1,0 +1,95 @@
+"""Benchmark: a second `factory run` of a finished 1,000-shard pipeline must take < 2 s.
+
+Builds a toy pipeline (the engine tests' `toystages` plugin: source -> map -> sum), runs
+it once, then times a second run as a user would see it: a fresh `factory` process,
+wall clock including interpreter start, planning 1,000 cached shards and writing
+run.json. Prints the figure, the machine, and the ratio against the first run.
+
+    .venv/bin/python bench/cache.py [--shards 1000] [--jobs 2] [--device cpu]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PLUGINS = ROOT / "tests" / "pipeline"
+LIMIT_S = 2.0
+
+PIPELINE = """\
+name: bench_cache
+seed: 0
+outputs: {out}
+plugins: [toystages]
+stages:
+  - id: source
+    uses: toy_source
+    with: {{n: {n}, size: 4}}
+  - id: plus
+    uses: toy_map
+    needs: [source]
+    with: {{add: 1.0}}
+  - id: total
+    uses: toy_sum
+    needs: [plus]
+"""
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _timed(command: list[str], env: dict[str, str]) -> float:
+    start = time.perf_counter()
+    done = subprocess.run(command, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        sys.exit(f"{' '.join(command)} failed ({done.returncode}):\n{done.stderr}")
+    return wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--shards", type=int, default=1000, help="total shards (about)")
+    parser.add_argument("--jobs", type=int, default=2, help="--jobs of the first run")
+    parser.add_argument("--device", default="cpu", help="--device handed to the stages")
+    parser.add_argument("--repeat", type=int, default=3, help="cached runs timed (best kept)")
+    args = parser.parse_args()
+    factory = str(Path(sys.executable).parent / "factory")
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(PLUGINS), os.environ.get("PYTHONPATH", "")])
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bench_cache.yaml"
+        n = max(1, args.shards // 2)
+        path.write_text(PIPELINE.format(out=Path(tmp) / "out", n=n))
+        shards = 2 * n + 1
+        base = [factory, "run", str(path), "--device", args.device]
+        first = _timed([*base, "--jobs", str(args.jobs)], env)
+        cached = min(_timed(base, env) for _ in range(args.repeat))
+    print(
+        f"machine: {os.cpu_count()} cores (nproc), {_cpu_model()}, python {platform.python_version()}"
+    )
+    print(f"pipeline: {shards} shards (source {n} -> plus {n} -> total 1), device {args.device}")
+    print(f"first run (--jobs {args.jobs}): {first:.2f} s")
+    print(f"second run, all cached (best of {args.repeat}): {cached:.2f} s (limit {LIMIT_S:.1f} s)")
+    print(f"ratio first / cached: {first / cached:.1f}x")
+    if cached >= LIMIT_S:
+        sys.exit(f"cached run took {cached:.2f} s >= {LIMIT_S:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

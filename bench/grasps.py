@@ -1,0 +1,116 @@
+"""Grasps/s of the Warp grasp synthesis, BODex and DFC energies, per hand, in one run.
+
+Usage:
+    .venv/bin/python bench/grasps.py --device cpu
+    .venv/bin/python bench/grasps.py --device cuda --objects 64 --seeds 64
+
+Each (hand, energy) pair first runs a short warm-up (Warp compiles and loads its modules),
+then the full schedule (300 + 100 + 100 iterations by default) on `objects` spheres and
+boxes with `seeds` seeds each, timed with a device synchronise. The BODex/DFC ratio is
+measured in the same run; BODex's own figure (49.8 grasps/s, Shadow, RTX 3090) is quoted,
+not measured, for scale.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import subprocess
+import time
+
+import numpy as np
+import trimesh
+import warp as wp
+
+from factory.grasp.synthesize import synthesize
+from factory.grasp.types import GraspObject, SynthesisOptions
+from factory.hands import list_hands, load_hand
+
+BODEX_3090 = 49.8  # grasps/s, BODex Table III (Shadow, RTX 3090), reference bodex.md §2
+
+
+def machine(device: str) -> str:
+    if device.startswith("cuda"):
+        d = wp.get_device(device)
+        return f"{d.name} ({d.arch if hasattr(d, 'arch') else ''})"
+    model = platform.processor() or "cpu"
+    try:
+        info = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+        model = next(
+            line.split(":", 1)[1].strip() for line in info.splitlines() if "Model name" in line
+        )
+    except (OSError, subprocess.CalledProcessError, StopIteration):
+        pass
+    return f"{model}, nproc {os.cpu_count()}"
+
+
+def objects(n: int) -> list[GraspObject]:
+    out = []
+    for k in range(n):
+        if k % 2 == 0:
+            mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.035 + 0.005 * (k % 3))
+        else:
+            mesh = trimesh.creation.box(extents=(0.05, 0.06, 0.08))
+        half_diag = 0.5 * float(np.linalg.norm(mesh.bounding_box_oriented.extents))
+        out.append(
+            GraspObject(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.zeros(3), half_diag)
+        )
+    return out
+
+
+def run(pack, objs, options, device) -> float:
+    rngs = [np.random.default_rng(k) for k in range(len(objs))]
+    wp.synchronize_device(device)
+    t0 = time.perf_counter()
+    synthesize(pack, objs, options, rngs, device)
+    wp.synchronize_device(device)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--device", default="cpu", help="cpu | cuda | cuda:N")
+    parser.add_argument(
+        "--hands", nargs="*", default=None, help="default: leap shadow allegro, as shipped"
+    )
+    parser.add_argument("--energies", nargs="*", default=["bodex", "dfc"])
+    parser.add_argument("--objects", type=int, default=2, help="objects per batch")
+    parser.add_argument("--seeds", type=int, default=16, help="seeds per object")
+    parser.add_argument(
+        "--iters-scale", type=float, default=1.0, help="scale of the 300/100/100 schedule"
+    )
+    args = parser.parse_args()
+    wp.config.quiet = True
+    wp.init()
+    shipped = list_hands()
+    hands = args.hands or [h for h in ("leap", "shadow", "allegro") if h in shipped]
+    print(f"device: {args.device}: {machine(args.device)}")
+    print(f"warp {wp.__version__}; batch {args.objects} objects x {args.seeds} seeds")
+    objs = objects(args.objects)
+    base = SynthesisOptions(n_seeds=args.seeds)
+    s = args.iters_scale
+    schedule = dict(n_coarse=round(300 * s), n_pregrasp=round(100 * s), n_grasp=round(100 * s))
+    for hand in hands:
+        pack = load_hand(hand)
+        rates = {}
+        for energy in args.energies:
+            opts = dataclasses.replace(base, energy=energy, **schedule)
+            warm = dataclasses.replace(opts, n_coarse=5, n_pregrasp=5, n_grasp=5)
+            run(pack, objs, warm, args.device)
+            wall = run(pack, objs, opts, args.device)
+            ngrasp = args.objects * args.seeds
+            rates[energy] = ngrasp / wall
+            print(
+                f"{hand:8s} {energy:6s} {ngrasp:6d} grasps  {wall:8.2f} s  {rates[energy]:9.1f} grasps/s"
+                f"  ({rates[energy] / BODEX_3090:.2f}x BODex on a 3090, quoted)"
+            )
+        if "bodex" in rates and "dfc" in rates:
+            print(
+                f"{hand:8s} bodex/dfc speed ratio (same run): {rates['bodex'] / rates['dfc']:.2f}"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,111 @@
+"""`factory dataset info | check | export-grasps`: look into, verify and extract datasets."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from factory.errors import FactoryError, InputError
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add the `dataset` verb and its sub-verbs."""
+    parser = subparsers.add_parser(
+        "dataset", help="inspect, check or extract an exported dataset", description=__doc__
+    )
+    verbs = parser.add_subparsers(dest="dataset_verb", metavar="ACTION", required=True)
+    info = verbs.add_parser("info", help="files, counts, splits and statistics of a dataset")
+    info.add_argument("path", type=Path, help="dataset folder (an export shard) or .mcap file")
+    info.add_argument("--json", action="store_true", help="print the manifest as JSON")
+    info.set_defaults(func=main)
+    check = verbs.add_parser(
+        "check", help="verify hashes, schemas, timestamps, values and episode completeness"
+    )
+    check.add_argument("path", type=Path, help="dataset folder")
+    check.set_defaults(func=main)
+    grasps = verbs.add_parser(
+        "export-grasps", help="write the validated grasps with their metrics to one file"
+    )
+    grasps.add_argument("path", type=Path, help="dataset folder")
+    grasps.add_argument("-o", "--output", type=Path, required=True, help=".npz or .json file")
+    grasps.add_argument("--split", choices=("train", "val", "test"), help="only this split")
+    grasps.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run one dataset action."""
+    action = {"info": _info, "check": _check, "export-grasps": _export_grasps}
+    return action[args.dataset_verb](args)
+
+
+def _info(args: argparse.Namespace) -> int:
+    from factory import dataset
+
+    ds = dataset.open(args.path)
+    if args.json:
+        json.dump(ds.manifest, sys.stdout, indent=1)
+        print()
+        return 0
+    counts = ds.manifest.get("counts", {})
+    lines = [f"{args.path}: {len(ds)} episodes, hand {ds.hand}"]
+    if counts:
+        lines.append(
+            f"  files {counts['files']} ({counts['bytes'] / 2**20:.1f} MiB), steps "
+            f"{counts['steps']}, episodes succeeded {counts['episodes_success']}, "
+            f"grasps {counts.get('grasps', 0)}"
+        )
+    for name in ("train", "val", "test"):
+        objects = ds.manifest.get("splits", {}).get(name, [])
+        lines.append(
+            f"  {name}: {len(ds.split(name))} episodes, {len(objects)} objects"
+            + (
+                f" ({', '.join(objects[:6])}{', ...' if len(objects) > 6 else ''})"
+                if objects
+                else ""
+            )
+        )
+    if ds.episodes:
+        keys = ", ".join(
+            f"{k} {list(s)} {d}" for k, (d, s) in sorted(ds.episodes[0].arrays.items())
+        )
+        lines.append(f"  step arrays: {keys}")
+    print("\n".join(lines))
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from factory import dataset
+
+    result = dataset.check(args.path)
+    for issue in result.issues:
+        print(f"{args.path / issue.file}: {issue.message}")
+    if not result.ok:
+        bad = len({i.file for i in result.issues})
+        raise FactoryError(f"{args.path}: {bad} of {result.files} files have problems")
+    print(f"{args.path}: ok ({result.files} files, {result.episodes} episodes)")
+    return 0
+
+
+def _export_grasps(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from factory import dataset
+    from factory.dataset import grasp_export
+
+    ds = dataset.open(args.path)
+    grasps = dict(ds.grasps)
+    if args.split:
+        objects = set(ds.manifest.get("splits", {}).get(args.split, []))
+        keep = np.isin(grasps["object_id"], sorted(objects))
+        grasps = {k: (v if k == "joint_names" else v[keep]) for k, v in grasps.items()}
+    suffix = args.output.suffix
+    if suffix == ".npz":
+        grasp_export.write(args.output, grasps)
+    elif suffix == ".json":
+        args.output.write_text(json.dumps({k: v.tolist() for k, v in grasps.items()}) + "\n")
+    else:
+        raise InputError(f"--output: got {str(args.output)!r} (expected a .npz or .json file)")
+    print(f"{args.output}: {len(grasps.get('grasp_id', ()))} grasps")
+    return 0

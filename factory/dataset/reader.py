@@ -1,0 +1,170 @@
+"""Decode episodes from the dataset's MCAP files back into the recorded arrays.
+
+`read_episodes_meta` lists a file's episodes from its metadata records (no message is
+decoded); `read_episode` decodes one episode's messages into the step arrays the
+trajectory stage recorded, with their recorded dtypes and shapes.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from factory.dataset import topics
+from factory.dataset.types import EpisodeMeta
+
+logger = logging.getLogger(__name__)
+
+
+class CorruptFile(Exception):
+    """An MCAP file cannot be read (truncated, bad CRC, missing records)."""
+
+
+def _parse_meta(record: dict[str, str], file: str) -> EpisodeMeta:
+    return EpisodeMeta(
+        index=int(record["index"]),
+        grasp_id=record["grasp_id"],
+        object_id=record["object"],
+        scale=float(record["scale"]),
+        hand=record["hand"],
+        task=record["task"],
+        success=bool(json.loads(record["success"])),
+        fail_reason=record["fail_reason"],
+        seed=int(record["seed"]),
+        nstep=int(record["nstep"]),
+        file=file,
+        start_ns=int(record["start_ns"]),
+        end_ns=int(record["end_ns"]),
+        arrays={k: (d, tuple(s)) for k, (d, s) in json.loads(record["arrays"]).items()},
+        joint_names=tuple(json.loads(record["joint_names"])),
+    )
+
+
+def read_episodes_meta(path: Path) -> list[EpisodeMeta]:
+    """Return the episodes one MCAP file holds, from its `episode` metadata records.
+
+    Raises:
+        CorruptFile: the file's summary or metadata cannot be read.
+
+    """
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            return [
+                _parse_meta(m.metadata, path.name)
+                for m in reader.iter_metadata()
+                if m.name == topics.META_EPISODE
+            ]
+    except Exception as exc:  # mcap raises many types for a damaged file
+        raise CorruptFile(f"{path.name}: cannot read metadata ({error_reason(exc)})") from None
+
+
+def error_reason(exc: Exception) -> str:
+    """Return an exception as `Type: first line`, for one-line file problems."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def read_episode(path: Path, meta: EpisodeMeta, validate_crcs: bool = False) -> dict:
+    """Decode one episode into its step arrays, as recorded.
+
+    Args:
+        path: the MCAP file holding it.
+        meta: the episode's metadata (its time range, dtypes and shapes).
+        validate_crcs: check chunk CRCs while reading.
+
+    Returns:
+        Step key -> array with leading dimension `meta.nstep`.
+
+    Raises:
+        CorruptFile: the file cannot be decoded or the episode is incomplete.
+
+    """
+    from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+    from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
+    from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+    from mcap.reader import make_reader
+
+    cameras = [k[len(topics.RGB_PREFIX) :] for k in meta.arrays if k.startswith(topics.RGB_PREFIX)]
+    wanted = [
+        topics.JOINT_STATES,
+        topics.TF,
+        topics.ACTION,
+        topics.TACTILE,
+        topics.ROOT_VELOCITY,
+        *(topics.CAMERA_PREFIX + c for c in cameras),
+    ]
+    raw: dict[str, list[bytes]] = {t: [] for t in wanted}
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f, validate_crcs=validate_crcs)
+            for _, channel, message in reader.iter_messages(
+                topics=wanted, starting_at=meta.start_ns, ending_at=meta.end_ns
+            ):
+                raw[channel.topic].append(message.data)
+    except Exception as exc:
+        raise CorruptFile(
+            f"{path.name}: cannot decode episode {meta.index} ({error_reason(exc)})"
+        ) from None
+    nstep = meta.nstep
+    short = [t for t, msgs in raw.items() if len(msgs) != nstep]
+    if short:
+        counts = ", ".join(f"{t} {len(raw[t])}" for t in short)
+        raise CorruptFile(
+            f"{path.name}: episode {meta.index} is incomplete ({counts} messages, expected {nstep})"
+        )
+    n = len(meta.joint_names)
+    qpos = np.empty((nstep, 7 + n))
+    qvel = np.empty((nstep, 6 + n))
+    object_pose = np.empty((nstep, 7))
+    wrist_pose = np.empty((nstep, 7))
+    frames = {
+        topics.ROOT_FRAME: qpos[:, :7],
+        topics.OBJECT_FRAME: object_pose,
+        topics.WRIST_TARGET_FRAME: wrist_pose,
+    }
+    for s, data in enumerate(raw[topics.JOINT_STATES]):
+        joints = JointStates.FromString(data).joints
+        qpos[s, 7:] = [j.position for j in joints]
+        qvel[s, 6:] = [j.velocity for j in joints]
+    for s, data in enumerate(raw[topics.TF]):
+        for tf in FrameTransforms.FromString(data).transforms:
+            target = frames.get(tf.child_frame_id)
+            if target is not None:
+                r, p = tf.rotation, tf.translation
+                target[s] = (p.x, p.y, p.z, r.w, r.x, r.y, r.z)
+    t = np.empty(nstep)
+    action, tactile = [], []
+    for s, data in enumerate(raw[topics.ACTION]):
+        msg = json.loads(data)
+        t[s] = msg["t"]
+        action.append(msg["action"])
+    for data in raw[topics.TACTILE]:
+        tactile.append(json.loads(data)["data"])
+    for s, data in enumerate(raw[topics.ROOT_VELOCITY]):
+        msg = json.loads(data)
+        qvel[s, :3] = msg["linear"]
+        qvel[s, 3:6] = msg["angular"]
+    decoded = {
+        topics.T: t,
+        topics.ACTION_KEY: np.array(action, np.float64),
+        topics.QPOS: qpos,
+        topics.QVEL: qvel,
+        topics.WRIST_POSE: wrist_pose,
+        topics.OBJECT_POSE: object_pose,
+        topics.TACTILE_KEY: np.array(tactile, np.float64),
+    }
+    for cam in cameras:
+        frames_ = [RawImage.FromString(d) for d in raw[topics.CAMERA_PREFIX + cam]]
+        decoded[topics.RGB_PREFIX + cam] = np.stack(
+            [np.frombuffer(im.data, np.uint8) for im in frames_]
+        )
+    steps = {}
+    for key, (dtype, shape) in meta.arrays.items():
+        steps[key] = decoded[key].reshape((nstep, *shape)).astype(np.dtype(dtype), copy=False)
+    return steps

@@ -1,0 +1,59 @@
+"""Convex decomposition of a watertight unit-scale mesh with CoACD.
+
+CoACD runs on the unit-scale mesh (as MeshProcess runs it on `normalized.obj`), so one
+decomposition serves every scale. Each piece is replaced by its convex hull (CoACD's
+pieces are hulls up to round-off; MuJoCo takes the hull of a mesh geom anyway), and the
+pieces are ordered by their centroids so the files are numbered the same on every run.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from factory.geometry.types import CoacdOptions, MeshRejected, TriMesh
+
+logger = logging.getLogger(__name__)
+
+_MIN_PIECE_VOLUME = 1e-9  # unit scale; slivers below this carry no mass and break inertia
+
+
+def decompose(mesh: TriMesh, options: CoacdOptions) -> tuple[TriMesh, ...]:
+    """Split `mesh` into convex pieces.
+
+    Args:
+        mesh: watertight unit-scale mesh.
+        options: CoACD settings; `seed` makes the result repeatable.
+
+    Returns:
+        Convex pieces, unit scale, sorted by centroid (x, then y, then z).
+
+    Raises:
+        MeshRejected: CoACD returned no piece with volume.
+    """
+    import coacd
+    import trimesh
+
+    coacd.set_log_level("error")
+    parts = coacd.run_coacd(
+        coacd.Mesh(mesh.vertices, mesh.faces),
+        threshold=options.threshold,
+        max_convex_hull=options.max_convex_hull,
+        preprocess_mode="off",  # the surface is already a manifold (see repair.py)
+        resolution=options.resolution,
+        mcts_nodes=options.mcts_nodes,
+        mcts_iterations=options.mcts_iterations,
+        mcts_max_depth=options.mcts_max_depth,
+        seed=options.seed,
+    )
+    pieces = []
+    for vertices, _ in parts:
+        hull = trimesh.convex.convex_hull(np.asarray(vertices, dtype=np.float64))
+        if hull.volume > _MIN_PIECE_VOLUME:
+            pieces.append(TriMesh(np.asarray(hull.vertices), np.asarray(hull.faces, np.int64)))
+    if not pieces:
+        raise MeshRejected("convex decomposition produced no piece with volume")
+    pieces.sort(key=lambda piece: tuple(np.round(piece.vertices.mean(axis=0), 9)))
+    logger.debug("coacd: %d pieces (threshold %.3g)", len(pieces), options.threshold)
+    return tuple(pieces)

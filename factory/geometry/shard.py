@@ -1,0 +1,145 @@
+"""The files of one objects shard (`object.json`, `surface.obj`, `pieces/NNN.obj`, `object.xml`).
+
+`object.json` (schema `object/v1`) is the record downstream stages read first: a
+rejected object has `rejected: true` and a `reason`, and no other file.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from factory.geometry.io import write_obj
+from factory.geometry.mass import mass_properties, oriented_box, surface_volume
+from factory.geometry.mjcf import object_mjcf
+from factory.geometry.normalize import scaled
+from factory.geometry.types import ObjectSource, PreparedObject
+
+SCHEMA = "object/v1"
+OBJECT_JSON = "object.json"
+SURFACE_OBJ = "surface.obj"
+PIECES_DIR = "pieces"
+OBJECT_XML = "object.xml"
+
+
+def write_shard(
+    out: Path, shard: str, source: ObjectSource, prepared: PreparedObject, scale: float, mass: float
+) -> dict[str, Any]:
+    """Write the scaled object into `out` and return its `object.json` record.
+
+    Args:
+        out: the shard's (empty) directory.
+        shard: the shard name (`mug@0.080`), used as the MJCF model name.
+        source: where the object came from.
+        prepared: the unit-scale object.
+        scale: bounding-box half-diagonal, m.
+        mass: total mass, kg.
+    """
+    surface = scaled(prepared.surface, scale)
+    pieces = [scaled(piece, scale) for piece in prepared.pieces]
+    write_obj(out / SURFACE_OBJ, surface)
+    (out / PIECES_DIR).mkdir()
+    piece_files = []
+    for pieceid, piece in enumerate(pieces):
+        name = f"{PIECES_DIR}/{pieceid:03d}.obj"
+        write_obj(out / name, piece)
+        piece_files.append(name)
+    props = mass_properties(pieces, mass)
+    (out / OBJECT_XML).write_text(object_mjcf(shard, SURFACE_OBJ, piece_files, props.density))
+    box = oriented_box(surface)
+    record = _base(shard, source, scale) | {
+        "rejected": False,
+        "reason": None,
+        "mass": mass,
+        "density": props.density,
+        "volume": props.volume,
+        "surface_volume": surface_volume(surface),
+        "com": props.com,
+        "inertia": props.inertia,
+        "obb": {"center": box.center, "extents": box.extents, "rotation": box.rotation},
+        "n_pieces": len(pieces),
+        "surface": {"nvert": surface.nvert, "nface": surface.nface},
+        "source_nface": prepared.source_nface,
+        "repair": prepared.repair,
+        "files": {"surface": SURFACE_OBJ, "pieces": piece_files, "mjcf": OBJECT_XML},
+    }
+    _write_json(out / OBJECT_JSON, record)
+    return record
+
+
+def write_rejected(
+    out: Path, shard: str, source: ObjectSource, scale: float, reason: str
+) -> dict[str, Any]:
+    """Write the `object.json` of a rejected object and return it."""
+    record = _base(shard, source, scale) | {"rejected": True, "reason": reason}
+    _write_json(out / OBJECT_JSON, record)
+    return record
+
+
+def rejection_report(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """Return the rejection report (schema `rejections/v1`) of a stage's `object.json` records.
+
+    One entry per rejected object, with the shards (scales) it would have filled.
+    """
+    by_id: dict[str, dict[str, Any]] = {}
+    for record in sorted(records, key=lambda r: r["shard"]):
+        if record["rejected"]:
+            entry = by_id.setdefault(
+                record["id"],
+                {
+                    "id": record["id"],
+                    "source": record["source"]["description"],
+                    "reason": record["reason"],
+                    "shards": [],
+                },
+            )
+            entry["shards"].append(record["shard"])
+    total = len({r["id"] for r in records})
+    return {
+        "schema": "rejections/v1",
+        "objects": total,
+        "rejected": len(by_id),
+        "rejections": list(by_id.values()),
+    }
+
+
+def read_record(shard_dir: Path) -> dict[str, Any]:
+    """Return a shard's `object.json`."""
+    return json.loads((shard_dir / OBJECT_JSON).read_text())
+
+
+def _base(shard: str, source: ObjectSource, scale: float) -> dict[str, Any]:
+    return {
+        "schema": SCHEMA,
+        "id": source.id,
+        "shard": shard,
+        "scale": scale,
+        "source": {
+            "kind": str(source.kind),
+            "description": source.description,
+            "files": [str(p) for p in source.files],
+        },
+        "license": source.license,
+    }
+
+
+def _write_json(path: Path, record: dict[str, Any]) -> None:
+    path.write_text(json.dumps(_stable(record), indent=2, sort_keys=True) + "\n")
+
+
+def _stable(value: Any) -> Any:
+    """Return `value` as JSON data with floats at 9 significant digits (same text every run)."""
+    if isinstance(value, dict):
+        return {k: _stable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_stable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _stable(value.tolist())
+    if isinstance(value, float | np.floating):
+        return float(f"{float(value) + 0.0:.9g}")
+    if isinstance(value, np.integer):
+        return int(value)
+    return value

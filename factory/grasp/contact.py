@@ -1,0 +1,303 @@
+"""Contact geometry: object distance and smoothed normals at hand points, contact energies.
+
+`probe` queries the object surface at every hand contact point: signed distance, closest
+point, its gradient, and a normal smoothed over +-h probes along x, y and z, as BODex's
+sphere query does (reference §6.2, probes of 0.01-0.02 m). The smoothed normal is
+differentiable: its Jacobian is the exact derivative of the probe formula, built from the
+six probes' own distance gradients, so force-closure energies can move fingers around the
+object and not only along it.
+
+Coarse stage: E = w sum_i (d_i - alpha)^2 with d_i the signed distance of contact i.
+Fine stages (§6.1, §6.2): the contact point is the closest point of the contact link's
+collision spheres to the object, held fixed in the link frame between refreshes, and
+E = w_dist sum_i ||c_i - (p_i^c + alpha n_i^c)||^2 + w_regu sum_i (d_i - alpha)^2, pulling
+it to the coarse stage's surface target p^c offset along that target's outward normal.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import warp as wp
+
+wp.set_module_options({"enable_backward": False})
+
+logger = logging.getLogger(__name__)
+
+_MAX_DIST = 10.0
+
+
+@wp.func
+def surface_distance(mesh: wp.uint64, x: wp.vec3):
+    """Return (signed distance, closest point, distance gradient) of x to a closed mesh."""
+    q = wp.mesh_query_point(mesh, x, _MAX_DIST)
+    p = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
+    delta = x - p
+    dist = wp.length(delta)
+    grad = wp.mesh_eval_face_normal(mesh, q.face)
+    if dist > 1.0e-7:
+        grad = delta / dist * q.sign
+    return dist * q.sign, p, grad
+
+
+@wp.kernel
+def _probe(
+    # In:
+    mesh_in: wp.array(dtype=wp.uint64),
+    point_in: wp.array2d(dtype=wp.vec3),
+    h: float,
+    # Out:
+    dist_out: wp.array2d(dtype=float),
+    closest_out: wp.array2d(dtype=wp.vec3),
+    grad_out: wp.array2d(dtype=wp.vec3),
+    normal_out: wp.array2d(dtype=wp.vec3),
+    normal_jac_out: wp.array2d(dtype=wp.mat33),
+):
+    graspid, pointid = wp.tid()
+    mesh = mesh_in[graspid]
+    x = point_in[graspid, pointid]
+    d, p, g = surface_distance(mesh, x)
+    dist_out[graspid, pointid] = d
+    closest_out[graspid, pointid] = p
+    grad_out[graspid, pointid] = g
+    # smoothed gradient s = sum_k e_k (d(x + h e_k) - d(x - h e_k)) / 2h and ds/dx
+    s = wp.vec3(0.0)
+    J = wp.mat33(0.0)
+    for k in range(3):
+        e = wp.vec3(0.0)
+        e[k] = 1.0
+        dp, pp, gp = surface_distance(mesh, x + h * e)
+        dm, pm, gm = surface_distance(mesh, x - h * e)
+        s[k] = (dp - dm) / (2.0 * h)
+        row = (gp - gm) / (2.0 * h)
+        for c in range(3):
+            J[k, c] = row[c]
+    ls = wp.length(s)
+    n = g
+    Jn = wp.mat33(0.0)
+    if ls > 1.0e-6:
+        n = s / ls
+        Jn = (wp.identity(3, float) - wp.outer(n, n)) * J / ls
+    normal_out[graspid, pointid] = n
+    normal_jac_out[graspid, pointid] = Jn
+
+
+def probe(
+    mesh_ids: wp.array,
+    points: wp.array2d,
+    h: float,
+    dist: wp.array2d,
+    closest: wp.array2d,
+    grad: wp.array2d,
+    normal: wp.array2d,
+    normal_jac: wp.array2d,
+) -> None:
+    """Query every grasp's object at its hand points.
+
+    Args:
+        mesh_ids: (B,) uint64 object mesh of each grasp.
+        points: (B, m) vec3 world points, m.
+        h: probe spacing of the smoothed normal, m.
+        dist: (B, m) out, signed distance (negative inside), m.
+        closest: (B, m) vec3 out, closest surface point, m.
+        grad: (B, m) vec3 out, gradient of the signed distance (unit, outward).
+        normal: (B, m) vec3 out, smoothed outward unit normal.
+        normal_jac: (B, m) mat33 out, d normal / d point, 1/m.
+
+    """
+    wp.launch(
+        _probe,
+        dim=points.shape,
+        inputs=[mesh_ids, points, h],
+        outputs=[dist, closest, grad, normal, normal_jac],
+        device=points.device,
+    )
+
+
+@wp.kernel
+def _coarse_energy(
+    # In:
+    dist_in: wp.array2d(dtype=float),
+    grad_in: wp.array2d(dtype=wp.vec3),
+    alpha: float,
+    weight: float,
+    # Out:
+    energy_out: wp.array(dtype=float),
+    point_grad_out: wp.array2d(dtype=wp.vec3),
+):
+    graspid, contactid = wp.tid()
+    r = dist_in[graspid, contactid] - alpha
+    wp.atomic_add(energy_out, graspid, r * r)
+    point_grad_out[graspid, contactid] = (
+        point_grad_out[graspid, contactid] + (2.0 * weight * r) * grad_in[graspid, contactid]
+    )
+
+
+def coarse_energy(
+    dist: wp.array2d,
+    grad: wp.array2d,
+    alpha: float,
+    weight: float,
+    energy: wp.array,
+    point_grad: wp.array2d,
+) -> None:
+    """Add sum_i (d_i - alpha)^2 to `energy` and its weighted gradient to `point_grad`.
+
+    Args:
+        dist: (B, m) signed contact distances from `probe`, m.
+        grad: (B, m) vec3 their gradients.
+        alpha: target distance, m.
+        weight: weight of the gradient (the energy itself is accumulated unweighted).
+        energy: (B,) accumulated unweighted energy, m^2.
+        point_grad: (B, m) vec3 accumulated d(weighted energy)/d point.
+
+    """
+    wp.launch(
+        _coarse_energy,
+        dim=dist.shape,
+        inputs=[dist, grad, alpha, weight],
+        outputs=[energy, point_grad],
+        device=dist.device,
+    )
+
+
+@wp.kernel
+def _fine_energy(
+    # In:
+    point_in: wp.array2d(dtype=wp.vec3),
+    dist_in: wp.array2d(dtype=float),
+    grad_in: wp.array2d(dtype=wp.vec3),
+    target_in: wp.array2d(dtype=wp.vec3),
+    target_normal_in: wp.array2d(dtype=wp.vec3),
+    alpha: float,
+    w_dist: float,
+    w_regu: float,
+    # Out:
+    dist_energy_out: wp.array(dtype=float),
+    regu_energy_out: wp.array(dtype=float),
+    point_grad_out: wp.array2d(dtype=wp.vec3),
+):
+    graspid, contactid = wp.tid()
+    goal = target_in[graspid, contactid] + alpha * target_normal_in[graspid, contactid]
+    delta = point_in[graspid, contactid] - goal
+    r = dist_in[graspid, contactid] - alpha
+    wp.atomic_add(dist_energy_out, graspid, wp.dot(delta, delta))
+    wp.atomic_add(regu_energy_out, graspid, r * r)
+    point_grad_out[graspid, contactid] = (
+        point_grad_out[graspid, contactid]
+        + (2.0 * w_dist) * delta
+        + (2.0 * w_regu * r) * grad_in[graspid, contactid]
+    )
+
+
+def fine_energy(
+    points: wp.array2d,
+    dist: wp.array2d,
+    grad: wp.array2d,
+    target: wp.array2d,
+    target_normal: wp.array2d,
+    alpha: float,
+    w_dist: float,
+    w_regu: float,
+    dist_energy: wp.array,
+    regu_energy: wp.array,
+    point_grad: wp.array2d,
+) -> None:
+    """Add the fine-stage pull-to-target and signed-distance terms (unweighted) and gradients.
+
+    Args:
+        points: (B, m) vec3 fine contact points, m.
+        dist: (B, m) their signed distances, m.
+        grad: (B, m) vec3 distance gradients.
+        target: (B, m) vec3 coarse-stage surface targets p^c, m.
+        target_normal: (B, m) vec3 outward normals at the targets.
+        alpha: target distance, m.
+        w_dist: weight of ||c - (p^c + alpha n^c)||^2 in the gradient.
+        w_regu: weight of (d - alpha)^2 in the gradient.
+        dist_energy: (B,) accumulated sum ||c - goal||^2, m^2.
+        regu_energy: (B,) accumulated sum (d - alpha)^2, m^2.
+        point_grad: (B, m) vec3 accumulated weighted gradient.
+
+    """
+    wp.launch(
+        _fine_energy,
+        dim=points.shape,
+        inputs=[points, dist, grad, target, target_normal, alpha, w_dist, w_regu],
+        outputs=[dist_energy, regu_energy, point_grad],
+        device=points.device,
+    )
+
+
+@wp.kernel
+def _fine_points(
+    # Model:
+    contact_bodyid: wp.array(dtype=int),
+    contact_sphere_adr: wp.array(dtype=int),
+    contact_sphere_num: wp.array(dtype=int),
+    sphere_pos: wp.array(dtype=wp.vec3),
+    sphere_radius: wp.array(dtype=float),
+    # In:
+    mesh_in: wp.array(dtype=wp.uint64),
+    xpos_in: wp.array2d(dtype=wp.vec3),
+    xquat_in: wp.array2d(dtype=wp.quat),
+    # Out:
+    local_out: wp.array2d(dtype=wp.vec3),
+):
+    graspid, contactid = wp.tid()
+    bodyid = contact_bodyid[contactid]
+    pos = xpos_in[graspid, bodyid]
+    quat = xquat_in[graspid, bodyid]
+    best = float(1.0e10)  # noqa: UP018 (dynamic Warp variable)
+    local = local_out[graspid, contactid]
+    for k in range(contact_sphere_num[contactid]):
+        sphereid = contact_sphere_adr[contactid] + k
+        centre = pos + wp.quat_rotate(quat, sphere_pos[sphereid])
+        d, p, g = surface_distance(mesh_in[graspid], centre)
+        gap = d - sphere_radius[sphereid]
+        if gap < best:
+            best = gap
+            local = sphere_pos[sphereid] - sphere_radius[sphereid] * wp.quat_rotate_inv(quat, g)
+    local_out[graspid, contactid] = local
+
+
+def fine_points(
+    contact_bodyid: wp.array,
+    contact_sphere_adr: wp.array,
+    contact_sphere_num: wp.array,
+    sphere_pos: wp.array,
+    sphere_radius: wp.array,
+    mesh_ids: wp.array,
+    xpos: wp.array2d,
+    xquat: wp.array2d,
+    local: wp.array2d,
+) -> None:
+    """Refresh each contact's link-frame point: the point of its link's spheres nearest the object.
+
+    Args:
+        contact_bodyid: (m,) link of each contact.
+        contact_sphere_adr: (m,) first sphere (in a contact-ordered list) of that link.
+        contact_sphere_num: (m,) its number of spheres (0 keeps the current point).
+        sphere_pos: (nlist,) vec3 sphere centres in their link frame, m.
+        sphere_radius: (nlist,) radii, m.
+        mesh_ids: (B,) object meshes.
+        xpos: (B, nbody) vec3 body positions from FK.
+        xquat: (B, nbody) quat (xyzw) body orientations from FK.
+        local: (B, m) vec3 in/out link-frame contact points, m.
+
+    """
+    wp.launch(
+        _fine_points,
+        dim=local.shape,
+        inputs=[
+            contact_bodyid,
+            contact_sphere_adr,
+            contact_sphere_num,
+            sphere_pos,
+            sphere_radius,
+            mesh_ids,
+            xpos,
+            xquat,
+        ],
+        outputs=[local],
+        device=local.device,
+    )

@@ -1,0 +1,544 @@
+"""The BODex coarse-to-fine optimiser over a batch of B grasps, all on one Warp device.
+
+One iteration (reference §5, §6): FK and the hand's contact points and sphere centres
+under a `wp.Tape`; object queries at the contacts (`contact.probe`); the stage's energies,
+each a launch over all grasps that adds its gradient w.r.t. contact points or sphere
+centres; one tape backward to qpos; one normalised, momentum, per-group step. Nothing is
+read back to the host inside the loop.
+
+Schedule (§6.2, §8.1): `n_coarse` iterations with the model's fingertip pad points and
+the force-closure energy (the QP re-solved every `qp_interval` iterations, warm-started),
+distance target `dist_coarse`; then `n_pregrasp` fine iterations (contact points on the
+contact links' spheres nearest the object, refreshed every `fine_interval` iterations,
+pulled to the coarse stage's surface targets) whose end is the pre-grasp; then `n_grasp`
+fine iterations with `dist_grasp` whose end is the grasp. Joints are projected into their
+range after every step and the root quaternion renormalised.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from factory.grasp.bodex import qp_energy
+from factory.grasp.contact import coarse_energy, fine_energy, fine_points, probe
+from factory.grasp.energy import ForceClosure
+from factory.grasp.penetration import collision_pairs, object_penetration, self_penetration
+from factory.grasp.qp import BatchedQP
+from factory.grasp.squeeze import squeeze_extrapolate, squeeze_wrench
+from factory.grasp.types import (
+    Energy,
+    GraspResult,
+    ObjectBatch,
+    Squeeze,
+    SynthesisOptions,
+)
+from factory.grasp.wrench import NWRENCH, build_layout, grasp_matrix, target_wrenches
+from factory.hands.kinematics import HandKinematics
+from factory.hands.types import HandModel
+
+wp.set_module_options({"enable_backward": False})
+
+logger = logging.getLogger(__name__)
+
+PROBE = 0.01  # smoothing spacing of the contact normals, m (BODex probes 0.01-0.02)
+
+
+@wp.kernel
+def _step(
+    # Model:
+    dof_group: wp.array(dtype=int),
+    dof_step: wp.array(dtype=float),
+    dof_lower: wp.array(dtype=float),
+    dof_upper: wp.array(dtype=float),
+    # In:
+    grad_in: wp.array2d(dtype=float),
+    scale: float,
+    momentum: float,
+    # Out:
+    norm_out: wp.array2d(dtype=float),
+    velocity_out: wp.array2d(dtype=float),
+    qpos_out: wp.array2d(dtype=float),
+):
+    graspid = wp.tid()
+    nq = qpos_out.shape[1]
+    for k in range(norm_out.shape[1]):
+        norm_out[graspid, k] = 0.0
+    for i in range(nq):
+        g = grad_in[graspid, i]
+        norm_out[graspid, dof_group[i]] += g * g
+    for i in range(nq):
+        g = grad_in[graspid, i] / (wp.sqrt(norm_out[graspid, dof_group[i]]) + 1.0e-12)
+        v = 0.5 * (momentum * velocity_out[graspid, i] + g)
+        velocity_out[graspid, i] = v
+        q = qpos_out[graspid, i] - scale * dof_step[i] * v
+        qpos_out[graspid, i] = wp.clamp(q, dof_lower[i], dof_upper[i])
+    quat = wp.quat(
+        qpos_out[graspid, 4], qpos_out[graspid, 5], qpos_out[graspid, 6], qpos_out[graspid, 3]
+    )
+    quat = wp.normalize(quat)
+    qpos_out[graspid, 3] = quat[3]
+    qpos_out[graspid, 4] = quat[0]
+    qpos_out[graspid, 5] = quat[1]
+    qpos_out[graspid, 6] = quat[2]
+
+
+@wp.kernel
+def _freeze_targets(
+    # In:
+    closest_in: wp.array2d(dtype=wp.vec3),
+    normal_in: wp.array2d(dtype=wp.vec3),
+    # Out:
+    target_out: wp.array2d(dtype=wp.vec3),
+    target_normal_out: wp.array2d(dtype=wp.vec3),
+):
+    graspid, contactid = wp.tid()
+    target_out[graspid, contactid] = closest_in[graspid, contactid]
+    target_normal_out[graspid, contactid] = normal_in[graspid, contactid]
+
+
+@dataclass(frozen=True)
+class HandTopology:
+    """What the optimiser takes from a hand model (host arrays).
+
+    Attributes:
+        contact_bodyid: (m,) link of each contact (the first contact point of each finger).
+        contact_pos: (m, 3) pad point in that link's frame, m.
+        pressure: QP pressure sets as (contact indices, lower bound).
+        dof_group: (nq,) step group of each qpos entry: 0 translation, 1 rotation, 2 + f finger f.
+        ngroup: number of groups.
+        pairs: (npair, 2) sphere pairs checked for self-collision.
+        contact_sphere_adr: (m,) first entry of each contact's link in the contact sphere list.
+        contact_sphere_num: (m,) number of spheres of each contact's link.
+        contact_sphere_pos: (nlist, 3) those spheres' centres in their link frame, m.
+        contact_sphere_radius: (nlist,) their radii, m.
+
+    """
+
+    contact_bodyid: np.ndarray
+    contact_pos: np.ndarray
+    pressure: tuple[tuple[tuple[int, ...], float], ...]
+    dof_group: np.ndarray
+    ngroup: int
+    pairs: np.ndarray
+    contact_sphere_adr: np.ndarray
+    contact_sphere_num: np.ndarray
+    contact_sphere_pos: np.ndarray
+    contact_sphere_radius: np.ndarray
+
+
+def hand_topology(
+    model: HandModel,
+    kin: HandKinematics,
+    pressure_fingers: Sequence[tuple[Sequence[str], float]],
+) -> HandTopology:
+    """Derive contacts, pressure sets, step groups and collision pairs from a hand model.
+
+    Args:
+        model: the hand.
+        kin: its kinematics (for the rest pose of the spheres).
+        pressure_fingers: the pack's pressure sets as (finger names, lower bound).
+
+    Returns:
+        The topology; contact i is finger i's first (pad) contact point.
+
+    Raises:
+        ValueError: a finger has no contact point, or a pressure set names an unknown finger.
+
+    """
+    first = []
+    for f, name in enumerate(model.finger_names):
+        ids = np.flatnonzero(model.contact_fingerid == f)
+        if len(ids) == 0:
+            raise ValueError(f"finger {name!r} has no contact point (expected at least one)")
+        first.append(ids[0])
+    first = np.asarray(first)
+    contact_bodyid = model.contact_bodyid[first].astype(np.int32)
+    pressure = []
+    for fingers, lower in pressure_fingers:
+        unknown = [f for f in fingers if f not in model.finger_names]
+        if unknown:
+            raise ValueError(
+                f"pressure set names finger {unknown[0]!r} (expected one of {list(model.finger_names)})"
+            )
+        pressure.append((tuple(model.finger_names.index(f) for f in fingers), float(lower)))
+    dof_group = np.zeros(model.nq, np.int32)
+    dof_group[3:7] = 1
+    finger_of_body = np.full(model.nbody, -1)
+    for f, tip in enumerate(model.fingertip_bodyid):
+        b = int(tip)
+        while b > 0 and finger_of_body[b] < 0:
+            finger_of_body[b] = f
+            b = int(model.body_parentid[b])
+    ngroup = 2 + model.nfinger
+    for j in range(model.njnt):
+        f = finger_of_body[model.jnt_bodyid[j]]
+        dof_group[7 + j] = 2 + f if f >= 0 else ngroup
+    if np.any(dof_group == ngroup):
+        ngroup += 1
+    rest = kin.points_numpy(model.init_qpos, model.sphere_bodyid, model.sphere_pos)[0]
+    pairs = collision_pairs(model.sphere_bodyid, model.body_parentid, rest, model.sphere_radius)
+    adr, num, pos, rad = [], [], [], []
+    for b in contact_bodyid:
+        ids = np.flatnonzero(model.sphere_bodyid == b)
+        adr.append(len(pos))
+        num.append(len(ids))
+        pos.extend(model.sphere_pos[ids])
+        rad.extend(model.sphere_radius[ids])
+    if not pos:
+        pos, rad = [np.zeros(3)], [0.0]
+    return HandTopology(
+        contact_bodyid=contact_bodyid,
+        contact_pos=model.contact_pos[first].astype(np.float32),
+        pressure=tuple(pressure),
+        dof_group=dof_group,
+        ngroup=ngroup,
+        pairs=pairs,
+        contact_sphere_adr=np.asarray(adr, np.int32),
+        contact_sphere_num=np.asarray(num, np.int32),
+        contact_sphere_pos=np.asarray(pos, np.float32),
+        contact_sphere_radius=np.asarray(rad, np.float32),
+    )
+
+
+class GraspOptimizer:
+    """Preallocated device state to optimise B grasps of one hand on one device.
+
+    Args:
+        model: the hand.
+        pressure_fingers: the pack's QP pressure sets, (finger names, lower bound).
+        options: synthesis options.
+        ngrasp: batch size B (all objects' seeds together).
+        device: Warp device.
+
+    """
+
+    def __init__(
+        self,
+        model: HandModel,
+        pressure_fingers: Sequence[tuple[Sequence[str], float]],
+        options: SynthesisOptions,
+        ngrasp: int,
+        device: str,
+    ):
+        self.model = model
+        self.options = options
+        self.ngrasp = B = ngrasp
+        self.device = d = device
+        self.kin = HandKinematics(model, device)
+        self.top = top = hand_topology(model, self.kin, pressure_fingers)
+        self.ncontact = m = len(top.contact_bodyid)
+        ns = model.nsphere
+        self.fc = ForceClosure(options, B, m, top.pressure, d)
+        self.report_qp = self.fc.qp
+        if options.energy != Energy.BODEX:
+            layout = build_layout(
+                m,
+                options.mu,
+                top.pressure,
+                f_min=options.f_min,
+                f_max=options.f_max,
+                k_lower=options.k_lower,
+                reg=options.qp_reg,
+            )
+            self.report_qp = BatchedQP(layout, B, d)
+        lower = np.full(model.nq, -1e10, np.float32)
+        upper = np.full(model.nq, 1e10, np.float32)
+        lower[7:], upper[7:] = model.jnt_range[:, 0], model.jnt_range[:, 1]
+        step = np.zeros(model.nq, np.float32)
+        step[0:3], step[3:7], step[7:] = options.step_trans, options.step_rot, options.step_joint
+        self._dof_group = wp.array(top.dof_group, dtype=int, device=d)
+        self._dof_step = wp.array(step, dtype=float, device=d)
+        self._dof_lower = wp.array(lower, dtype=float, device=d)
+        self._dof_upper = wp.array(upper, dtype=float, device=d)
+        self._sphere_body = wp.array(model.sphere_bodyid.astype(np.int32), dtype=int, device=d)
+        self._sphere_pos = wp.array(model.sphere_pos.astype(np.float32), dtype=wp.vec3, device=d)
+        self._sphere_radius = wp.array(
+            model.sphere_radius.astype(np.float32), dtype=float, device=d
+        )
+        self._pairs = wp.array(top.pairs.reshape(-1, 2), dtype=wp.vec2i, device=d)
+        self._contact_body = wp.array(np.tile(top.contact_bodyid, (B, 1)), dtype=int, device=d)
+        self._contact_body1 = wp.array(top.contact_bodyid, dtype=int, device=d)
+        self._pad = wp.array(np.tile(top.contact_pos, (B, 1, 1)), dtype=wp.vec3, device=d)
+        self._fine_local = wp.zeros((B, m), dtype=wp.vec3, device=d)
+        self._cs_adr = wp.array(top.contact_sphere_adr, dtype=int, device=d)
+        self._cs_num = wp.array(top.contact_sphere_num, dtype=int, device=d)
+        self._cs_pos = wp.array(top.contact_sphere_pos, dtype=wp.vec3, device=d)
+        self._cs_radius = wp.array(top.contact_sphere_radius, dtype=float, device=d)
+        self.qpos = wp.zeros((B, model.nq), dtype=float, device=d, requires_grad=True)
+        self.xpos = wp.zeros((B, model.nbody), dtype=wp.vec3, device=d, requires_grad=True)
+        self.xquat = wp.zeros((B, model.nbody), dtype=wp.quat, device=d, requires_grad=True)
+        self.contacts = wp.zeros((B, m), dtype=wp.vec3, device=d, requires_grad=True)
+        self.centres = wp.zeros((B, ns), dtype=wp.vec3, device=d, requires_grad=True)
+        self._contact_grad = wp.zeros((B, m), dtype=wp.vec3, device=d)
+        self._centre_grad = wp.zeros((B, ns), dtype=wp.vec3, device=d)
+        self.dist = wp.zeros((B, m), dtype=float, device=d)
+        self.closest = wp.zeros((B, m), dtype=wp.vec3, device=d)
+        self._dgrad = wp.zeros((B, m), dtype=wp.vec3, device=d)
+        self.normal = wp.zeros((B, m), dtype=wp.vec3, device=d)
+        self._normal_jac = wp.zeros((B, m), dtype=wp.mat33, device=d)
+        self._target = wp.zeros((B, m), dtype=wp.vec3, device=d)
+        self._target_normal = wp.zeros((B, m), dtype=wp.vec3, device=d)
+        self._velocity = wp.zeros((B, model.nq), dtype=float, device=d)
+        self._norm = wp.zeros((B, top.ngroup), dtype=float, device=d)
+        self.pregrasp = wp.zeros((B, model.nq), dtype=float, device=d)
+        self.e_dist = wp.zeros(B, dtype=float, device=d)
+        self.e_regu = wp.zeros(B, dtype=float, device=d)
+        self.e_pen = wp.zeros(B, dtype=float, device=d)
+        self.e_spen = wp.zeros(B, dtype=float, device=d)
+        self.pen_depth = wp.zeros(B, dtype=float, device=d)
+        self.spen_depth = wp.zeros(B, dtype=float, device=d)
+        self._mesh = wp.zeros(B, dtype=wp.uint64, device=d)
+        self._centre = wp.zeros(B, dtype=wp.vec3, device=d)
+        self._length = wp.zeros(B, dtype=float, device=d)
+        self._target_wrench = wp.array(target_wrenches(), dtype=float, device=d)
+        self._qp_value = wp.zeros(B, dtype=float, device=d)
+        self._G = wp.zeros((B, NWRENCH, 3 * m), dtype=float, device=d)
+        self._tape = wp.Tape()
+
+    # -- one iteration ---------------------------------------------------------------------
+
+    def _pose(self, local: wp.array2d) -> wp.Tape:
+        tape = self._tape
+        with tape:
+            self.kin.forward(self.qpos, self.xpos, self.xquat)
+            self.kin.transform_points(
+                self.xpos, self.xquat, self._contact_body, local, out=self.contacts
+            )
+            self.kin.transform_points(
+                self.xpos, self.xquat, self._sphere_body, self._sphere_pos, out=self.centres
+            )
+        probe(
+            self._mesh,
+            self.contacts,
+            PROBE,
+            self.dist,
+            self.closest,
+            self._dgrad,
+            self.normal,
+            self._normal_jac,
+        )
+        return tape
+
+    def _collisions(self) -> None:
+        o = self.options
+        self.e_pen.zero_()
+        self.e_spen.zero_()
+        self.pen_depth.fill_(-1.0)
+        self.spen_depth.fill_(-1.0)
+        object_penetration(
+            self._sphere_radius,
+            self._mesh,
+            self.centres,
+            o.pen_margin,
+            o.w_pen,
+            self.e_pen,
+            self.pen_depth,
+            self._centre_grad,
+        )
+        self_penetration(
+            self._pairs,
+            self._sphere_radius,
+            self.centres,
+            o.spen_margin,
+            o.w_spen,
+            self.e_spen,
+            self.spen_depth,
+            self._centre_grad,
+        )
+
+    def _iterate(self, it: int, stage: int, alpha: float, local: wp.array2d) -> None:
+        o = self.options
+        tape = self._pose(local)
+        self._contact_grad.zero_()
+        self._centre_grad.zero_()
+        self.e_dist.zero_()
+        self.e_regu.zero_()
+        if stage == 0:
+            if it % o.qp_interval == 0:
+                self.fc.solve(self.contacts, self.normal, self._centre, self._length)
+            self.fc.evaluate(
+                self.contacts,
+                self.normal,
+                self._normal_jac,
+                self._centre,
+                self._length,
+                o.w_energy,
+                self._contact_grad,
+            )
+            coarse_energy(self.dist, self._dgrad, alpha, o.w_dist, self.e_dist, self._contact_grad)
+        else:
+            fine_energy(
+                self.contacts,
+                self.dist,
+                self._dgrad,
+                self._target,
+                self._target_normal,
+                alpha,
+                o.w_dist,
+                o.w_regu,
+                self.e_dist,
+                self.e_regu,
+                self._contact_grad,
+            )
+        self._collisions()
+        tape.backward(grads={self.contacts: self._contact_grad, self.centres: self._centre_grad})
+        scale = o.decay ** (it // o.decay_every)
+        wp.launch(
+            _step,
+            dim=self.ngrasp,
+            inputs=[
+                self._dof_group,
+                self._dof_step,
+                self._dof_lower,
+                self._dof_upper,
+                self.qpos.grad,
+                scale,
+                o.momentum,
+            ],
+            outputs=[self._norm, self._velocity, self.qpos],
+            device=self.device,
+        )
+        tape.zero()
+        tape.reset()
+
+    def _refresh_fine(self) -> None:
+        fine_points(
+            self._contact_body1,
+            self._cs_adr,
+            self._cs_num,
+            self._cs_pos,
+            self._cs_radius,
+            self._mesh,
+            self.xpos,
+            self.xquat,
+            self._fine_local,
+        )
+
+    # -- the whole schedule ------------------------------------------------------------------
+
+    def run(self, qpos0: np.ndarray, objects: ObjectBatch) -> GraspResult:
+        """Optimise B grasps from their seeds and return pre-grasp, grasp, squeeze and energies.
+
+        Args:
+            qpos0: (B, nq) seeds, root xyz + quat wxyz + joints.
+            objects: each grasp's object mesh, gravity centre and torque length.
+
+        Returns:
+            The host result (`seed_index` is 0..B-1; the caller renumbers per shard).
+
+        Raises:
+            ValueError: shapes do not match the batch this optimiser was built for.
+
+        """
+        B, o = self.ngrasp, self.options
+        if qpos0.shape != (B, self.model.nq):
+            raise ValueError(f"qpos0 has shape {qpos0.shape} (expected {(B, self.model.nq)})")
+        d = self.device
+        self.qpos.assign(wp.array(qpos0.astype(np.float32), dtype=float, device=d))
+        self._mesh.assign(wp.array(objects.mesh_ids.astype(np.uint64), dtype=wp.uint64, device=d))
+        self._centre.assign(wp.array(objects.centre.astype(np.float32), dtype=wp.vec3, device=d))
+        self._length.assign(wp.array(objects.length.astype(np.float32), dtype=float, device=d))
+        self._velocity.zero_()
+        if self.fc.qp is not None:
+            self.fc.qp.reset()
+        wp.copy(self._fine_local, self._pad)
+        it = 0
+        for _ in range(o.n_coarse):
+            self._iterate(it, 0, o.dist_coarse, self._pad)
+            it += 1
+        # coarse -> fine: freeze the surface targets and put contacts on the links' spheres
+        self._pose(self._pad)
+        self._tape.reset()
+        wp.launch(
+            _freeze_targets,
+            dim=(B, self.ncontact),
+            inputs=[self.closest, self.normal],
+            outputs=[self._target, self._target_normal],
+            device=d,
+        )
+        self._refresh_fine()
+        for k in range(o.n_pregrasp):
+            if k % o.fine_interval == 0 and k > 0:
+                self._refresh_fine()
+            self._iterate(it, 1, o.dist_pregrasp, self._fine_local)
+            it += 1
+        wp.copy(self.pregrasp, self.qpos)
+        for k in range(o.n_grasp):
+            if k % o.fine_interval == 0:
+                self._refresh_fine()
+            self._iterate(it, 2, o.dist_grasp, self._fine_local)
+            it += 1
+        return self._finish()
+
+    def _finish(self) -> GraspResult:
+        o, B, m = self.options, self.ngrasp, self.ncontact
+        self._refresh_fine()
+        self._pose(self._fine_local)
+        self._tape.reset()
+        self._contact_grad.zero_()
+        self._centre_grad.zero_()
+        self._collisions()
+        # the BODex QP at the grasp, for the reported forces and energy
+        qp, fc = self.report_qp, self.fc
+        fc.load(self.contacts, self.normal)
+        grasp_matrix(fc.pos, fc.normal_in, self._centre, self._length, self._G)
+        qp.reset()
+        qp.solve(self._G, eps=o.qp_eps * 0.1, max_iter=max(o.qp_max_iter, 1000))
+        self._qp_value.zero_()
+        qp_energy(
+            fc.pos,
+            fc.normal_in,
+            self._centre,
+            self._length,
+            qp.x,
+            self._target_wrench,
+            self._qp_value,
+        )
+        if o.energy == Energy.TDG:
+            fc.solve(self.contacts, self.normal, self._centre, self._length)
+        self._contact_grad.zero_()
+        fc.evaluate(
+            self.contacts,
+            self.normal,
+            self._normal_jac,
+            self._centre,
+            self._length,
+            1.0,
+            self._contact_grad,
+        )
+        if o.squeeze == Squeeze.EXTRAPOLATE:
+            squeeze = squeeze_extrapolate(self.pregrasp, self.qpos)
+        else:
+            squeeze = squeeze_wrench(
+                self.kin,
+                self.qpos,
+                self._contact_body,
+                self._fine_local,
+                self.normal,
+                qp.x,
+                o.squeeze_gain,
+            )
+        dist = self.dist.numpy()
+        x = qp.x.numpy().reshape(B, NWRENCH, -1)[:, :, : 3 * m].reshape(B, NWRENCH, m, 3)
+        energy = {
+            "fc": self.fc.energy.numpy().astype(np.float64),
+            "qp": self._qp_value.numpy().astype(np.float64),
+            "dist": np.sum((dist - o.dist_grasp) ** 2, axis=1).astype(np.float64),
+            "pen": np.maximum(self.pen_depth.numpy(), 0.0).astype(np.float64),
+            "spen": np.maximum(self.spen_depth.numpy(), 0.0).astype(np.float64),
+        }
+        return GraspResult(
+            pregrasp=self.pregrasp.numpy().astype(np.float64),
+            grasp=self.qpos.numpy().astype(np.float64),
+            squeeze=squeeze,
+            energy=energy,
+            contact_pos=self.closest.numpy().astype(np.float64),
+            contact_normal=self.normal.numpy().astype(np.float64),
+            qp_force=x.astype(np.float64),
+            seed_index=np.arange(B, dtype=np.int64),
+        )

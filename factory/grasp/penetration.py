@@ -1,0 +1,179 @@
+"""Hand-object and self penetration of the hand's collision spheres, with gradients.
+
+Depth of a sphere (centre s, radius r) in the object: delta = r - d(s), d the signed
+distance; of a sphere pair: delta = r_a + r_b - ||s_a - s_b||. Both costs use cuRobo's
+activation (reference §8.5): with x = delta + eta, phi = 0 for x <= 0, x^2 / (2 eta) for
+0 < x <= eta, x - eta / 2 beyond (eta = 0 gives the hinge max(delta, 0)).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import warp as wp
+
+from factory.grasp.contact import surface_distance
+
+wp.set_module_options({"enable_backward": False})
+
+logger = logging.getLogger(__name__)
+
+
+@wp.func
+def activation(delta: float, eta: float):
+    """Return (phi, dphi/ddelta) of cuRobo's activated penetration cost."""
+    x = delta + eta
+    if x <= 0.0:
+        return 0.0, 0.0
+    if x <= eta:
+        return x * x / (2.0 * eta), x / eta
+    return x - 0.5 * eta, 1.0
+
+
+@wp.kernel
+def _object_penetration(
+    # Model:
+    sphere_radius: wp.array(dtype=float),
+    # In:
+    mesh_in: wp.array(dtype=wp.uint64),
+    centre_in: wp.array2d(dtype=wp.vec3),
+    eta: float,
+    weight: float,
+    # Out:
+    energy_out: wp.array(dtype=float),
+    depth_out: wp.array(dtype=float),
+    centre_grad_out: wp.array2d(dtype=wp.vec3),
+):
+    graspid, sphereid = wp.tid()
+    d, p, g = surface_distance(mesh_in[graspid], centre_in[graspid, sphereid])
+    delta = sphere_radius[sphereid] - d
+    phi, dphi = activation(delta, eta)
+    wp.atomic_add(energy_out, graspid, phi)
+    wp.atomic_max(depth_out, graspid, delta)
+    centre_grad_out[graspid, sphereid] = centre_grad_out[graspid, sphereid] - (weight * dphi) * g
+
+
+def object_penetration(
+    sphere_radius: wp.array,
+    mesh_ids: wp.array,
+    centres: wp.array2d,
+    eta: float,
+    weight: float,
+    energy: wp.array,
+    depth: wp.array,
+    centre_grad: wp.array2d,
+) -> None:
+    """Accumulate hand-object penetration of every collision sphere.
+
+    Args:
+        sphere_radius: (ns,) radii, m.
+        mesh_ids: (B,) object meshes.
+        centres: (B, ns) vec3 world sphere centres, m.
+        eta: activation distance, m.
+        weight: weight of the gradient.
+        energy: (B,) accumulated unweighted cost, m.
+        depth: (B,) running max of sphere depth (fill with a large negative first), m.
+        centre_grad: (B, ns) vec3 accumulated weighted gradient.
+
+    """
+    wp.launch(
+        _object_penetration,
+        dim=centres.shape,
+        inputs=[sphere_radius, mesh_ids, centres, eta, weight],
+        outputs=[energy, depth, centre_grad],
+        device=centres.device,
+    )
+
+
+@wp.kernel
+def _self_penetration(
+    # Model:
+    pair_sphere: wp.array(dtype=wp.vec2i),
+    sphere_radius: wp.array(dtype=float),
+    # In:
+    centre_in: wp.array2d(dtype=wp.vec3),
+    eta: float,
+    weight: float,
+    # Out:
+    energy_out: wp.array(dtype=float),
+    depth_out: wp.array(dtype=float),
+    centre_grad_out: wp.array2d(dtype=wp.vec3),
+):
+    graspid, pairid = wp.tid()
+    a = pair_sphere[pairid][0]
+    b = pair_sphere[pairid][1]
+    delta_ab = centre_in[graspid, a] - centre_in[graspid, b]
+    dist = wp.length(delta_ab)
+    delta = sphere_radius[a] + sphere_radius[b] - dist
+    phi, dphi = activation(delta, eta)
+    if phi > 0.0:
+        wp.atomic_add(energy_out, graspid, phi)
+        u = delta_ab / wp.max(dist, 1.0e-9)
+        wp.atomic_add(centre_grad_out, graspid, a, -(weight * dphi) * u)
+        wp.atomic_add(centre_grad_out, graspid, b, (weight * dphi) * u)
+    wp.atomic_max(depth_out, graspid, delta)
+
+
+def self_penetration(
+    pair_sphere: wp.array,
+    sphere_radius: wp.array,
+    centres: wp.array2d,
+    eta: float,
+    weight: float,
+    energy: wp.array,
+    depth: wp.array,
+    centre_grad: wp.array2d,
+) -> None:
+    """Accumulate the penetration of every checked sphere pair.
+
+    Args:
+        pair_sphere: (npair,) vec2i sphere indices of each checked pair.
+        sphere_radius: (ns,) radii, m.
+        centres: (B, ns) vec3 world sphere centres, m.
+        eta: activation distance, m.
+        weight: weight of the gradient.
+        energy: (B,) accumulated unweighted cost, m.
+        depth: (B,) running max of pair depth, m.
+        centre_grad: (B, ns) vec3 accumulated weighted gradient.
+
+    """
+    if pair_sphere.shape[0] == 0:
+        return
+    wp.launch(
+        _self_penetration,
+        dim=(centres.shape[0], pair_sphere.shape[0]),
+        inputs=[pair_sphere, sphere_radius, centres, eta, weight],
+        outputs=[energy, depth, centre_grad],
+        device=centres.device,
+    )
+
+
+def collision_pairs(
+    sphere_bodyid: np.ndarray,
+    body_parentid: np.ndarray,
+    rest_centres: np.ndarray,
+    sphere_radius: np.ndarray,
+) -> np.ndarray:
+    """Choose the sphere pairs self-collision checks: other bodies, not adjacent, apart at rest.
+
+    Args:
+        sphere_bodyid: (ns,) body of each sphere.
+        body_parentid: (nbody,) parent of each body (-1 for the root).
+        rest_centres: (ns, 3) sphere centres at the hand's initial pose, m.
+        sphere_radius: (ns,) radii, m.
+
+    Returns:
+        (npair, 2) int32 sphere index pairs a < b.
+
+    """
+    a, b = np.triu_indices(len(sphere_bodyid), k=1)
+    ba, bb = sphere_bodyid[a], sphere_bodyid[b]
+    adjacent = (ba == bb) | (body_parentid[ba] == bb) | (body_parentid[bb] == ba)
+    gap = (
+        np.linalg.norm(rest_centres[a] - rest_centres[b], axis=-1)
+        - sphere_radius[a]
+        - sphere_radius[b]
+    )
+    keep = ~adjacent & (gap > 0.0)
+    return np.stack([a[keep], b[keep]], axis=1).astype(np.int32)

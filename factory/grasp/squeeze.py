@@ -1,0 +1,87 @@
+"""Squeeze poses: where the fingers are commanded past the grasp so they press the object.
+
+- `extrapolate` (BODex, reference §7): root of the grasp, joints 2 q_grasp - q_pregrasp.
+- `wrench` (Dexonomy's rule, §7): joints q_grasp + gain * J^T F with F_i = (mean QP normal
+  force of contact i over the six target wrenches) * inward normal i, J the contact
+  Jacobian, evaluated by a tape through FK; the root stays at the grasp.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import warp as wp
+
+from factory.hands.kinematics import HandKinematics
+
+wp.set_module_options({"enable_backward": False})
+
+logger = logging.getLogger(__name__)
+
+
+def squeeze_extrapolate(pregrasp: wp.array2d, grasp: wp.array2d) -> np.ndarray:
+    """Return (B, nq) squeeze poses: grasp root, joints 2 q_grasp - q_pregrasp.
+
+    Args:
+        pregrasp: (B, nq) pre-grasp qpos.
+        grasp: (B, nq) grasp qpos.
+
+    """
+    p = pregrasp.numpy().astype(np.float64)
+    g = grasp.numpy().astype(np.float64)
+    s = g.copy()
+    s[:, 7:] = 2.0 * g[:, 7:] - p[:, 7:]
+    return s
+
+
+@wp.kernel
+def _contact_force(
+    # In:
+    normal_in: wp.array2d(dtype=wp.vec3),
+    force_in: wp.array2d(dtype=float),
+    # Out:
+    force_out: wp.array2d(dtype=wp.vec3),
+):
+    graspid, contactid = wp.tid()
+    f = float(0.0)  # noqa: UP018 (dynamic Warp variable)
+    for j in range(6):
+        f += force_in[graspid * 6 + j, 3 * contactid]
+    # the finger pushes along the inward normal (-outward)
+    force_out[graspid, contactid] = -(f / 6.0) * normal_in[graspid, contactid]
+
+
+def squeeze_wrench(
+    kin: HandKinematics,
+    grasp: wp.array2d,
+    contact_body: wp.array2d,
+    contact_local: wp.array2d,
+    normal: wp.array2d,
+    force: wp.array2d,
+    gain: float,
+) -> np.ndarray:
+    """Return (B, nq) squeeze poses: joints q_grasp + gain * J^T F, grasp root.
+
+    Args:
+        kin: the hand's kinematics.
+        grasp: (B, nq) grasp qpos.
+        contact_body: (B, m) link of each contact.
+        contact_local: (B, m) vec3 contact points in their link frame, m.
+        normal: (B, m) vec3 outward object normals at the contacts.
+        force: (B*6, 3m + 1) QP solutions at the grasp.
+        gain: joint displacement per unit of J^T F, rad per (N m).
+
+    """
+    d = grasp.device
+    q = wp.clone(grasp)
+    q.requires_grad = True
+    F = wp.zeros(normal.shape, dtype=wp.vec3, device=d)
+    wp.launch(_contact_force, dim=normal.shape, inputs=[normal, force], outputs=[F], device=d)
+    tape = wp.Tape()
+    with tape:
+        xpos, xquat = kin.forward(q)
+        pts = kin.transform_points(xpos, xquat, contact_body, contact_local)
+    tape.backward(grads={pts: F})
+    s = grasp.numpy().astype(np.float64)
+    s[:, 7:] += gain * q.grad.numpy()[:, 7:]
+    return s

@@ -1,0 +1,117 @@
+"""Grasp synthesis for many objects of one hand in one batch: seeds, optimiser, results.
+
+`synthesize` is the package's top-level function: it uploads the object surfaces as
+`wp.Mesh`, draws `n_seeds` seeds per object from each object's own generator, optimises
+all objects' seeds together (B = nobject x n_seeds, one launch per energy term per
+iteration) and splits the result back per object.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+import trimesh
+import warp as wp
+
+from factory.grasp.optimize import GraspOptimizer
+from factory.grasp.seed import seed_poses
+from factory.grasp.types import GraspObject, GraspResult, ObjectBatch, SynthesisOptions
+from factory.hands.kinematics import HandKinematics
+from factory.hands.types import HandModel, HandPack
+
+logger = logging.getLogger(__name__)
+
+
+def palm_in_root(model: HandModel, kin: HandKinematics) -> np.ndarray:
+    """Return the (4, 4) palm frame (approach, thumb, approach x thumb) in the root frame.
+
+    Args:
+        model: the hand.
+        kin: its kinematics (evaluated at `init_qpos` with the root at the origin).
+
+    """
+    xpos, xquat = kin.forward_numpy(model.init_qpos)
+    body = model.palm_bodyid
+    w, x, y, z = xquat[body]
+    R_body = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    approach = model.palm_approach / np.linalg.norm(model.palm_approach)
+    thumb = model.palm_thumb - (model.palm_thumb @ approach) * approach
+    thumb /= np.linalg.norm(thumb)
+    T = np.eye(4)
+    T[:3, :3] = R_body @ np.stack([approach, thumb, np.cross(approach, thumb)], axis=1)
+    T[:3, 3] = xpos[body] + R_body @ model.palm_pos
+    return T
+
+
+def synthesize(
+    pack: HandPack,
+    objects: Sequence[GraspObject],
+    options: SynthesisOptions,
+    rngs: Sequence[np.random.Generator],
+    device: str,
+) -> list[GraspResult]:
+    """Synthesise `options.n_seeds` grasps per object, all objects in one batch.
+
+    Args:
+        pack: the hand pack (model and QP pressure sets).
+        objects: the objects, each in its own frame.
+        options: synthesis options.
+        rngs: one generator per object (its shard's), used for its seeds only.
+        device: Warp device (`cpu`, `cuda:0`).
+
+    Returns:
+        One result per object, in order; `seed_index` numbers that object's seeds.
+
+    """
+    if len(objects) != len(rngs):
+        raise ValueError(f"got {len(objects)} objects and {len(rngs)} generators (expected equal)")
+    model = pack.model
+    n = options.n_seeds
+    pressure = [(p.fingers, p.lower) for p in pack.spec.qp_pressure]
+    opt = GraspOptimizer(model, pressure, options, n * len(objects), device)
+    palm = palm_in_root(model, opt.kin)
+    meshes = [
+        wp.Mesh(
+            points=wp.array(np.asarray(o.vertices, np.float32), dtype=wp.vec3, device=device),
+            indices=wp.array(np.asarray(o.faces, np.int32).reshape(-1), dtype=int, device=device),
+        )
+        for o in objects
+    ]
+    seeds = [
+        seed_poses(
+            trimesh.Trimesh(o.vertices, o.faces, process=False), palm, model.init_qpos, options, rng
+        )
+        for o, rng in zip(objects, rngs, strict=True)
+    ]
+    batch = ObjectBatch(
+        mesh_ids=np.repeat(np.array([m.id for m in meshes], np.uint64), n),
+        centre=np.repeat(
+            np.array([o.centre for o in objects], np.float64).reshape(-1, 3), n, axis=0
+        ),
+        length=np.repeat(np.array([o.length for o in objects], np.float64), n),
+    )
+    result = opt.run(np.concatenate(seeds), batch)
+    out = []
+    for k in range(len(objects)):
+        s = slice(k * n, (k + 1) * n)
+        out.append(
+            GraspResult(
+                pregrasp=result.pregrasp[s],
+                grasp=result.grasp[s],
+                squeeze=result.squeeze[s],
+                energy={name: e[s] for name, e in result.energy.items()},
+                contact_pos=result.contact_pos[s],
+                contact_normal=result.contact_normal[s],
+                qp_force=result.qp_force[s],
+                seed_index=np.arange(n, dtype=np.int64),
+            )
+        )
+    return out

@@ -1,0 +1,235 @@
+"""Types of the grasp-synthesis package: options, QP layout, targets, results.
+
+Shapes use B = number of grasps optimised together (seeds of one or many objects),
+m = contacts per grasp, nq = 7 + number of hand joints, ns = collision spheres.
+This module imports only numpy, so the grasps stage can build its params without Warp.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class Energy(enum.StrEnum):
+    """Force-closure energy family of the coarse stage."""
+
+    BODEX = "bodex"  # BODex lower-level QP, friction pyramid, pressure sets (§4)
+    DFC = "dfc"  # equal normal forces: ||sum_i [n_i; p_i x n_i]||^2 (§14)
+    TDG = "tdg"  # the QP with frictionless contacts (mu = 0) (§14)
+
+
+class Squeeze(enum.StrEnum):
+    """How the squeeze pose is derived from grasp and pre-grasp."""
+
+    EXTRAPOLATE = "extrapolate"  # joints 2 q_grasp - q_pregrasp, root of the grasp (§7)
+    WRENCH = "wrench"  # joints q_grasp + J^T (gain * QP contact forces) (Dexonomy, §7)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SynthesisOptions:
+    """Everything that shapes one grasp-synthesis run; defaults are BODex's (§8).
+
+    Attributes:
+        energy: force-closure energy of the coarse stage (`bodex`, `dfc` or `tdg`).
+        squeeze: squeeze rule (`extrapolate` or `wrench`).
+        n_seeds: grasps synthesised per object shard.
+        mu: friction coefficient of the synthesis QP (BODex 0.1; the benchmark simulates 0.6).
+        f_min: lower bound of each contact's normal force in the QP.
+        f_max: upper bound of each contact's normal force in the QP.
+        k_lower: lower bound of the QP's free wrench scale k.
+        qp_reg: normal-force regulariser of the QP solve (spreads force across fingers).
+        qp_interval: iterations between QP re-solves (forces held fixed in between).
+        qp_max_iter: ADMM iteration cap per solve.
+        qp_eps: ADMM absolute and relative residual tolerance.
+        n_coarse: coarse-stage iterations (sphere contacts, force-closure energy).
+        n_pregrasp: fine-stage iterations ending at the pre-grasp.
+        n_grasp: fine-stage iterations ending at the grasp.
+        dist_coarse: coarse-stage target contact distance alpha, m.
+        dist_pregrasp: pre-grasp fine-stage target distance, m.
+        dist_grasp: grasp fine-stage target distance, m.
+        fine_interval: iterations between refreshes of the fine contact points.
+        w_energy: weight of the force-closure energy.
+        w_dist: weight of the contact-distance energy.
+        w_regu: weight of the fine stage's signed-distance regulariser.
+        w_pen: weight of hand-object penetration.
+        w_spen: weight of self-penetration.
+        w_joint: weight of the joint-limit energy.
+        pen_margin: hand-object activation distance of the penetration energy, m.
+        spen_margin: self-collision activation distance, m.
+        step_trans: root translation step, m (base 0.01 x line search 0.1).
+        step_rot: root quaternion step (base 0.1 x line search 0.1).
+        step_joint: joint step, rad (base 0.1 x line search 0.1).
+        momentum: weight of the previous direction, (momentum g_prev + g) / 2.
+        decay: step decay per block of `decay_every` iterations.
+        decay_every: iterations per decay block.
+        inflate: seeding hull inflation, m.
+        jitter_dist: palm distance jitter range, m (backwards; sideways +-).
+        jitter_roll_deg: roll jitter about the approach axis, degrees (+-).
+        jitter_tilt_deg: jitter of the other two rotation axes, degrees (+-).
+        squeeze_gain: wrench squeeze: joint displacement per unit QP torque, rad per N m.
+
+    """
+
+    energy: Energy = Energy.BODEX
+    squeeze: Squeeze = Squeeze.EXTRAPOLATE
+    n_seeds: int = 20
+    mu: float = 0.1
+    f_min: float = 0.01
+    f_max: float = 1.0
+    k_lower: float = 0.2
+    qp_reg: float = 0.01
+    qp_interval: int = 5
+    qp_max_iter: int = 200
+    qp_eps: float = 1e-3
+    n_coarse: int = 300
+    n_pregrasp: int = 100
+    n_grasp: int = 100
+    dist_coarse: float = 0.01
+    dist_pregrasp: float = 0.01
+    dist_grasp: float = 0.0
+    fine_interval: int = 5
+    w_energy: float = 100.0
+    w_dist: float = 1000.0
+    w_regu: float = 10.0
+    w_pen: float = 100.0
+    w_spen: float = 100.0
+    w_joint: float = 100.0
+    pen_margin: float = 0.002
+    spen_margin: float = 0.002
+    step_trans: float = 0.001
+    step_rot: float = 0.01
+    step_joint: float = 0.01
+    momentum: float = 0.9
+    decay: float = 0.95
+    decay_every: int = 50
+    inflate: float = 0.1
+    jitter_dist: float = 0.03
+    jitter_roll_deg: float = 180.0
+    jitter_tilt_deg: float = 15.0
+    squeeze_gain: float = 0.5
+
+    def __post_init__(self):
+        for name, kind in (("energy", Energy), ("squeeze", Squeeze)):
+            value = getattr(self, name)
+            if value not in {str(k) for k in kind}:
+                choices = ", ".join(str(k) for k in kind)
+                raise ValueError(f"{name}: got {value!r} (expected one of {choices})")
+            object.__setattr__(self, name, kind(value))
+        for name in ("n_seeds", "qp_interval", "qp_max_iter", "fine_interval", "decay_every"):
+            if not getattr(self, name) >= 1:
+                raise ValueError(f"{name}: got {getattr(self, name)!r} (expected int >= 1)")
+        for name in ("n_coarse", "n_pregrasp", "n_grasp"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name}: got {getattr(self, name)!r} (expected int >= 0)")
+        if not self.mu >= 0.0:
+            raise ValueError(f"mu: got {self.mu!r} (expected >= 0)")
+        if not 0.0 <= self.f_min <= self.f_max:
+            raise ValueError(
+                f"f_min: got {self.f_min!r} with f_max {self.f_max!r} "
+                "(expected 0 <= f_min <= f_max)"
+            )
+        if self.dist_grasp > self.dist_pregrasp:
+            raise ValueError(
+                f"dist_grasp: got {self.dist_grasp!r} with dist_pregrasp {self.dist_pregrasp!r} "
+                "(expected the grasp no farther from the object than the pre-grasp)"
+            )
+        if not 0.0 <= self.momentum < 1.0:
+            raise ValueError(f"momentum: got {self.momentum!r} (expected 0 <= momentum < 1)")
+
+    @property
+    def n_iters(self) -> int:
+        """Total optimiser iterations of the three stages."""
+        return self.n_coarse + self.n_pregrasp + self.n_grasp
+
+
+@dataclass(frozen=True)
+class QPLayout:
+    """Pose-independent part of the lower-level QP (see `wrench.build_layout`).
+
+    Attributes:
+        ncontact: contacts m; the QP has nvar = 3m + 1 variables.
+        C: (ncon, nvar) constraint rows.
+        l: (ncon,) lower bounds (-inf where one-sided).
+        u: (ncon,) upper bounds (+inf where one-sided).
+        reg: (nvar,) diagonal regulariser added to the objective for the solve.
+
+    """
+
+    ncontact: int
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    reg: np.ndarray
+
+    @property
+    def nvar(self) -> int:
+        """Number of QP variables, 3m + 1."""
+        return self.C.shape[1]
+
+    @property
+    def ncon(self) -> int:
+        """Number of constraint rows, 9m + 1 + number of pressure sets."""
+        return self.C.shape[0]
+
+
+@dataclass(frozen=True)
+class GraspObject:
+    """One object to grasp, in its own frame (the hand is posed around it).
+
+    Attributes:
+        vertices: (nv, 3) surface vertices, m (centred, scaled, closed).
+        faces: (nf, 3) int triangles.
+        centre: (3,) gravity centre, m.
+        length: torque normalisation L, half the scaled OBB diagonal, m.
+
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    centre: np.ndarray
+    length: float
+
+
+@dataclass(frozen=True)
+class ObjectBatch:
+    """Objects the grasps of one launch refer to, one row per grasp.
+
+    Attributes:
+        mesh_ids: (B,) uint64 `wp.Mesh.id` of each grasp's object surface.
+        centre: (B, 3) object gravity centre, m.
+        length: (B,) torque normalisation L, half the scaled OBB diagonal, m.
+
+    """
+
+    mesh_ids: np.ndarray
+    centre: np.ndarray
+    length: np.ndarray
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    """Host copy of one synthesis run (the contents of `grasps.npz`).
+
+    Attributes:
+        pregrasp: (B, nq) pre-grasp qpos, root xyz + quat wxyz + joints.
+        grasp: (B, nq) grasp qpos.
+        squeeze: (B, nq) squeeze qpos.
+        energy: term name -> (B,) final energy of that term at the grasp.
+        contact_pos: (B, m, 3) object surface points nearest the hand contacts, m.
+        contact_normal: (B, m, 3) outward object normals there.
+        qp_force: (B, 6, m, 3) QP contact forces per target wrench (normal, d, e).
+        seed_index: (B,) index of the seed each grasp came from.
+
+    """
+
+    pregrasp: np.ndarray
+    grasp: np.ndarray
+    squeeze: np.ndarray
+    energy: dict[str, np.ndarray] = field(default_factory=dict)
+    contact_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    contact_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    qp_force: np.ndarray = field(default_factory=lambda: np.zeros((0, 6, 0, 3)))
+    seed_index: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))

@@ -1,0 +1,97 @@
+"""Per-stage progress: a bar on a terminal, plain INFO lines everywhere else."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from typing import TextIO
+
+logger = logging.getLogger(__name__)
+
+_REDRAW_S = 0.1
+_LOG_EVERY_S = 10.0
+_WIDTH = 24
+
+
+def _clock(seconds: float) -> str:
+    seconds = int(seconds)
+    return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+
+class StageProgress:
+    """Counts a stage's shards and items and renders rate and ETA.
+
+    Items come from the stage (`ctx.progress.advance`); committed shards also count their
+    planned items, so a stage that never reports items still shows progress.
+
+    Attributes:
+        stage_id: the stage shown.
+        nshards: shards this run will execute.
+        nitems: items those shards hold.
+    """
+
+    def __init__(self, stage_id: str, nshards: int, nitems: int, stream: TextIO | None = None):
+        self.stage_id = stage_id
+        self.nshards = nshards
+        self.nitems = nitems
+        self._stream = stream or sys.stderr
+        self._tty = self._stream.isatty()
+        self._start = time.monotonic()
+        self._shards = 0
+        self._reported = 0
+        self._committed_items = 0
+        self._drawn = 0.0
+        self._logged = self._start
+
+    @property
+    def items(self) -> int:
+        """Return items done so far."""
+        return min(max(self._reported, self._committed_items), self.nitems)
+
+    def advance(self, items: int = 1) -> None:
+        """Report `items` more items done (the `Progress` protocol)."""
+        self._reported += items
+        self._render()
+
+    def shard_done(self, items: int) -> None:
+        """Count one committed shard holding `items` items."""
+        self._shards += 1
+        self._committed_items += items
+        self._render(force=self._tty and self._shards == self.nshards)
+
+    def _line(self) -> str:
+        elapsed = time.monotonic() - self._start
+        rate = self.items / elapsed if elapsed > 0 else 0.0
+        left = (self.nitems - self.items) / rate if rate > 0 else None
+        eta = _clock(left) if left is not None else "?"
+        return (
+            f"{self._shards}/{self.nshards} shards, {self.items}/{self.nitems} items, "
+            f"{rate:.1f} items/s, ETA {eta}"
+        )
+
+    def _render(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if self._tty:
+            if force or now - self._drawn >= _REDRAW_S:
+                self._drawn = now
+                filled = int(_WIDTH * self._shards / max(self.nshards, 1))
+                bar = "#" * filled + "-" * (_WIDTH - filled)
+                self._stream.write(f"\r{self.stage_id} [{bar}] {self._line()}\x1b[K")
+                self._stream.flush()
+        elif force or now - self._logged >= _LOG_EVERY_S:
+            self._logged = now
+            logger.info("%s: %s", self.stage_id, self._line())
+
+    def close(self) -> None:
+        """End the bar's line and log the stage's total."""
+        if self._tty:
+            self._render(force=True)
+            self._stream.write("\n")
+            self._stream.flush()
+        logger.info(
+            "%s: %d shards done in %.1f s",
+            self.stage_id,
+            self._shards,
+            time.monotonic() - self._start,
+        )

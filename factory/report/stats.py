@@ -1,0 +1,300 @@
+"""Compute `report/v1` (and the distributions the HTML report plots) from run outputs.
+
+Metric definitions follow DexGraspBench's `task=stat` (penetration, contact distance,
+contact consistency as max - min per-finger distance, FVR as cumulative PCA explained
+variance, ROC AUC of each energy against simulated success); see `schema.py` for each
+field.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from factory.errors import InputError
+from factory.report.schema import SCHEMA
+from factory.report.types import ReportData, RunInputs
+
+logger = logging.getLogger(__name__)
+
+FVR_COMPONENTS = 5
+
+
+def _load(path: Path) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            return {k: npz[k] for k in npz.files}
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read ({exc})") from None
+
+
+def _mean(values: np.ndarray, factor: float = 1.0) -> float | None:
+    return float(np.mean(values) * factor) if values.size else None
+
+
+def _rate(num: int, den: int) -> float | None:
+    return num / den if den else None
+
+
+def roc_auc(scores: np.ndarray, positive: np.ndarray) -> float | None:
+    """Return the ROC AUC of `scores` as a classifier of `positive` (ties count half).
+
+    Equals the Mann-Whitney U statistic over (#positive x #negative); None when either
+    class is empty.
+    """
+    from scipy.stats import rankdata
+
+    positive = positive.astype(bool)
+    npos, nneg = int(positive.sum()), int((~positive).sum())
+    if npos == 0 or nneg == 0:
+        return None
+    ranks = rankdata(scores)
+    return float((ranks[positive].sum() - npos * (npos + 1) / 2) / (npos * nneg))
+
+
+def roc_curve(scores: np.ndarray, positive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (false positive rate, true positive rate) over every threshold, from (0, 0)."""
+    order = np.argsort(-scores, kind="stable")
+    hits = positive.astype(bool)[order]
+    tpr = np.concatenate([[0.0], np.cumsum(hits) / max(hits.sum(), 1)])
+    fpr = np.concatenate([[0.0], np.cumsum(~hits) / max((~hits).sum(), 1)])
+    return fpr, tpr
+
+
+def fvr(features: np.ndarray) -> list[float]:
+    """Return the cumulative explained-variance ratios of the first five components.
+
+    Args:
+        features: (G, d) one row per grasp.
+
+    """
+    if len(features) < 2:
+        return []
+    centered = features - features.mean(axis=0)
+    singular = np.linalg.svd(centered, compute_uv=False)
+    variance = singular**2
+    if variance.sum() <= 0:
+        return []
+    ratio = np.cumsum(variance) / variance.sum()
+    return [float(r) for r in ratio[:FVR_COMPONENTS]]
+
+
+def grasp_features(qpos: np.ndarray) -> np.ndarray:
+    """Return DexGraspBench's diversity features: [root xyz, root axis-angle, joints].
+
+    Args:
+        qpos: (G, 7 + n) grasp poses, root quaternion wxyz, in the object frame.
+
+    """
+    quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    quat = np.where(quat[:, :1] < 0, -quat, quat)  # w >= 0: angle in [0, pi]
+    sin = np.linalg.norm(quat[:, 1:], axis=1)
+    angle = 2 * np.arctan2(sin, quat[:, 0])
+    axis = np.divide(
+        quat[:, 1:], sin[:, None], out=np.zeros_like(quat[:, 1:]), where=sin[:, None] > 0
+    )
+    return np.concatenate([qpos[:, :3], axis * angle[:, None], qpos[:, 7:]], axis=1)
+
+
+def _episodes(folder: Path) -> list[dict[str, Any]]:
+    """Return each episode of a trajectories shard: success, fail reason, length."""
+    path = folder / "episodes.json"
+    try:
+        listing = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read episode list ({exc})") from None
+    if isinstance(listing, dict):
+        listing = listing.get("episodes", [])
+    out = []
+    for position, entry in enumerate(listing):
+        index = int(entry.get("index", position))
+        t = _load(folder / "episodes" / f"{index:04d}.npz").get("t", np.zeros(1))
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+        out.append(
+            {
+                "success": bool(entry.get("success", False)),
+                "fail_reason": str(entry.get("fail_reason") or ""),
+                "length_s": float(t[-1] - t[0] + dt) if len(t) else 0.0,
+            }
+        )
+    return out
+
+
+def compute(inputs: RunInputs) -> ReportData:
+    """Compute the report of a run.
+
+    Raises:
+        InputError: an upstream file is unreadable.
+
+    """
+    rejected = 0
+    for folder in inputs.objects.values():
+        try:
+            record = json.loads((folder / "object.json").read_text())
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{folder / 'object.json'}: cannot read ({exc})") from None
+        rejected += bool(record.get("rejected", False))
+    per_shard: dict[str, dict[str, Any]] = {}
+    pen, self_pen, dist, success, qpos, names = [], [], [], [], [], ()
+    energies: dict[str, list[np.ndarray]] = {}
+    ngrasp = 0
+    for shard, path in sorted(inputs.grasps.items()):
+        grasps = _load(path)
+        count = len(grasps.get("grasp", ()))
+        ngrasp += count
+        names = tuple(str(n) for n in grasps.get("joint_names", names))
+        row = per_shard.setdefault(shard, {"grasps": 0, "validated": 0, "episodes": [], "ok": 0})
+        row["grasps"] += count
+        if shard not in inputs.validation:
+            continue
+        validation = _load(inputs.validation[shard])
+        ok = validation["success"].astype(bool)
+        row["validated"] += int(ok.sum())
+        success.append(ok)
+        pen.append(validation.get("penetration", np.zeros(0)))
+        self_pen.append(validation.get("self_penetration", np.zeros(0)))
+        if "contact_dist" in validation:
+            dist.append(validation["contact_dist"].reshape(len(ok), -1))
+        qpos.append(grasps["grasp"][ok])
+        for key in grasps:
+            if key.startswith("energy_"):
+                energies.setdefault(key[len("energy_") :], []).append(grasps[key])
+    episodes_all = []
+    for shard, folder in sorted(inputs.trajectories.items()):
+        found = _episodes(folder)
+        per_shard.setdefault(shard, {"grasps": 0, "validated": 0, "episodes": [], "ok": 0})
+        per_shard[shard]["episodes"] += found
+        episodes_all += found
+    success_all = np.concatenate(success) if success else np.zeros(0, bool)
+    pen_all = np.concatenate(pen) if pen else np.zeros(0)
+    self_all = np.concatenate(self_pen) if self_pen else np.zeros(0)
+    dist_all = np.concatenate(dist) if dist else np.zeros((0, 0))
+    qpos_all = np.concatenate(qpos) if qpos else np.zeros((0, 7))
+    energy_all = {k: np.concatenate(v) for k, v in sorted(energies.items())}
+    validated = int(success_all.sum())
+    with_grasps = [r for r in per_shard.values() if r["grasps"]]
+    ep_success = np.array([e["success"] for e in episodes_all], bool)
+    ep_length = np.array([e["length_s"] for e in episodes_all])
+    fail_reasons = Counter(e["fail_reason"] for e in episodes_all if not e["success"])
+    consistency = dist_all.max(axis=1) - dist_all.min(axis=1) if dist_all.size else np.zeros(0)
+    report = {
+        "schema": SCHEMA,
+        "pipeline": inputs.pipeline,
+        "device": inputs.device,
+        "counts": {
+            "objects": len(inputs.objects) - rejected,
+            "rejected_objects": rejected,
+            "grasps": ngrasp,
+            "validated": validated,
+            "episodes": len(episodes_all),
+            "episodes_success": int(ep_success.sum()),
+        },
+        "quality": {
+            "ssr": _rate(validated, len(success_all)),
+            "object_success_rate": _rate(
+                sum(1 for r in with_grasps if r["validated"]), len(with_grasps)
+            ),
+            "penetration_mm_mean": _mean(pen_all, 1e3),
+            "self_penetration_mm_mean": _mean(self_all, 1e3),
+            "contact_distance_mm_mean": _mean(
+                dist_all.mean(axis=1) if dist_all.size else dist_all, 1e3
+            ),
+            "contact_consistency_mm_mean": _mean(consistency, 1e3),
+            "fvr": fvr(grasp_features(qpos_all)) if len(qpos_all) else [],
+            "energy_auc": {
+                term: roc_auc(-values, success_all) if len(values) == len(success_all) else None
+                for term, values in energy_all.items()
+            },
+        },
+        "episodes": {
+            "episode_success_rate": _rate(int(ep_success.sum()), len(ep_success)),
+            "mean_length_s": _mean(ep_length),
+            "fail_reasons": dict(sorted(fail_reasons.items())),
+        },
+        "per_object": _rows(per_shard, lambda shard: shard.rpartition("@")[0], "object"),
+        "per_scale": _rows(per_shard, lambda shard: float(shard.rpartition("@")[2]), "scale"),
+        "dataset": _dataset(inputs.dataset),
+        "timing": {
+            stage: {
+                "wall_s": t.wall_s,
+                "items": t.items,
+                "items_per_s": t.items / t.wall_s if t.wall_s > 0 else None,
+            }
+            for stage, t in inputs.timing.items()
+        },
+    }
+    return ReportData(
+        report=report,
+        penetration=pen_all,
+        self_penetration=self_all,
+        contact_dist=dist_all,
+        success=success_all,
+        energies=energy_all,
+        joints=qpos_all[:, 7:],
+        joint_names=names,
+        episode_length_s=ep_length,
+        episode_success=ep_success,
+    )
+
+
+def _rows(per_shard: dict[str, dict], key_of, key_name: str) -> list[dict[str, Any]]:
+    groups: dict[Any, dict[str, Any]] = {}
+    for shard, row in per_shard.items():
+        group = groups.setdefault(key_of(shard), {"grasps": 0, "validated": 0, "episodes": []})
+        group["grasps"] += row["grasps"]
+        group["validated"] += row["validated"]
+        group["episodes"] += row["episodes"]
+    rows = []
+    for key in sorted(groups):
+        g = groups[key]
+        ok = sum(e["success"] for e in g["episodes"])
+        rows.append(
+            {
+                key_name: key,
+                "grasps": g["grasps"],
+                "validated": g["validated"],
+                "ssr": _rate(g["validated"], g["grasps"]),
+                "episodes": len(g["episodes"]),
+                "episode_success_rate": _rate(ok, len(g["episodes"])),
+            }
+        )
+    return rows
+
+
+def _dataset(folder: Path | None) -> dict[str, Any] | None:
+    if folder is None:
+        return None
+    path = folder / "dataset.json"
+    try:
+        counts = json.loads(path.read_text())["counts"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(f"{path}: cannot read dataset counts ({exc})") from None
+    return {k: counts[k] for k in ("files", "bytes", "steps", "episodes") if k in counts}
+
+
+def count_items(uses: str, folder: Path) -> int:
+    """Return how many items one committed shard of a stage type holds, for throughput.
+
+    Grasps and validation count grasps, trajectories and export count episodes; any other
+    stage counts its shard as one item.
+    """
+    try:
+        if uses == "grasps":
+            with np.load(folder / "grasps.npz", allow_pickle=False) as npz:
+                return int(len(npz["grasp"]))
+        if uses == "validate":
+            with np.load(folder / "validation.npz", allow_pickle=False) as npz:
+                return int(len(npz["success"]))
+        if uses == "trajectories":
+            listing = json.loads((folder / "episodes.json").read_text())
+            return len(listing.get("episodes", []) if isinstance(listing, dict) else listing)
+        if uses == "export":
+            return int(json.loads((folder / "dataset.json").read_text())["counts"]["episodes"])
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(f"{folder}: cannot count {uses} items ({exc})") from None
+    return 1

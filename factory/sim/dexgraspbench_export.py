@@ -1,0 +1,144 @@
+"""Write validated grasps in DexGraspBench's per-grasp format, with its object folders.
+
+Layout under `out` (what the peer's `task=eval` reads, `grasp_benchmark.md` section 2):
+
+- `objects/<object_id>/urdf/meshes/convex_piece_NNN.obj`: the convex pieces at unit scale
+  (the peer scales them by `obj_scale`), `objects/<object_id>/mesh/simplified.obj`: the
+  unit surface, `objects/<object_id>/info/simplified.json`: `mass`, `density`, `scale`
+  (the peer derives the unit volume as mass / (density x scale^3) to fix the mass);
+- `graspdata/<object_id>/scale<SSS>_pose000/<k>.npy`: one pickled dict per grasp with
+  `obj_path`, `obj_scale`, `obj_pose`, `pregrasp_qpos`, `grasp_qpos`, `squeeze_qpos`
+  (root xyz, root quat wxyz, joints in the pack's export order, MJCF order by default).
+
+Pickled `.npy` dicts are that format's requirement; the factory writes them and never
+reads them back.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from factory.sim.types import GraspSet
+
+logger = logging.getLogger(__name__)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack([
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    ], axis=-1)
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    qv = np.concatenate([np.zeros(v.shape[:-1] + (1,)), v], axis=-1)
+    conj = q * np.array([1.0, -1.0, -1.0, -1.0])
+    return _quat_mul(_quat_mul(q, qv), conj)[..., 1:]
+
+
+def to_export_qpos(qpos: np.ndarray, joint_names: tuple[str, ...],
+                   joint_order: tuple[str, ...], root_offset: tuple[np.ndarray, np.ndarray]
+                   ) -> np.ndarray:
+    """Map our qpos to the benchmark's: root frame moved by `root_offset`, joints reordered.
+
+    Args:
+        qpos: (ngrasp, 7 + njoint) our poses.
+        joint_names: (njoint,) order of our joint columns.
+        joint_order: the benchmark's joint order.
+        root_offset: (pos (3,), quat wxyz (4,)) of the benchmark's root in our root frame.
+
+    Returns:
+        (ngrasp, 7 + njoint) benchmark poses.
+    """
+    pos, quat = np.asarray(root_offset[0], float), np.asarray(root_offset[1], float)
+    out = np.empty_like(qpos)
+    out[:, :3] = qpos[:, :3] + _rotate(qpos[:, 3:7], np.broadcast_to(pos, qpos[:, :3].shape))
+    out[:, 3:7] = _quat_mul(qpos[:, 3:7], np.broadcast_to(quat, qpos[:, 3:7].shape))
+    cols = [7 + list(joint_names).index(j) for j in joint_order]
+    out[:, 7:] = qpos[:, cols]
+    return out
+
+
+def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in vertices]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def write_object_folder(out: Path, object_id: str, scale: float,
+                        pieces: list[tuple[np.ndarray, np.ndarray]],
+                        surface: tuple[np.ndarray, np.ndarray], volume: float) -> Path:
+    """Write a MeshProcess-style object folder at unit scale.
+
+    Args:
+        out: export root.
+        object_id: object id.
+        scale: the scale the given meshes are at; they are written divided by it.
+        pieces: (vertices (n, 3), faces (m, 3)) per convex piece, at `scale`.
+        surface: (vertices, faces) of the surface, at `scale`.
+        volume: volume of the pieces at `scale`, m^3.
+
+    Returns:
+        The object folder (the grasp dicts' `obj_path`).
+    """
+    folder = out / "objects" / object_id
+    (folder / "urdf" / "meshes").mkdir(parents=True, exist_ok=True)
+    (folder / "mesh").mkdir(exist_ok=True)
+    (folder / "info").mkdir(exist_ok=True)
+    for k, (v, f) in enumerate(pieces):
+        _write_obj(folder / "urdf" / "meshes" / f"convex_piece_{k:03d}.obj", v / scale, f)
+    _write_obj(folder / "mesh" / "simplified.obj", surface[0] / scale, surface[1])
+    density = 1000.0
+    unit_volume = volume / scale**3
+    info = {"mass": density * unit_volume, "density": density, "scale": 1.0}
+    (folder / "info" / "simplified.json").write_text(json.dumps(info, indent=1))
+    return folder
+
+
+def write_grasps(out: Path, object_folder: Path, object_id: str, scale: float,
+                 grasps: GraspSet, joint_order: tuple[str, ...],
+                 root_offset: tuple[np.ndarray, np.ndarray],
+                 object_pose: np.ndarray | None = None) -> list[Path]:
+    """Write one pickled dict per grasp in the benchmark's format.
+
+    Args:
+        out: export root.
+        object_folder: the object's folder from `write_object_folder`.
+        object_id: object id.
+        scale: the object's scale (`obj_scale`).
+        grasps: the grasps to export (already filtered, e.g. to validated ones).
+        joint_order: the benchmark's joint order.
+        root_offset: the benchmark root in our root frame.
+        object_pose: (7,) object pose; identity by default.
+
+    Returns:
+        The written files.
+    """
+    pose = np.array([0, 0, 0, 1.0, 0, 0, 0]) if object_pose is None else np.asarray(object_pose)
+    folder = out / "graspdata" / object_id / f"scale{round(scale * 1000):03d}_pose000"
+    folder.mkdir(parents=True, exist_ok=True)
+    qpos = {k: to_export_qpos(getattr(grasps, k), grasps.joint_names, joint_order, root_offset)
+            for k in ("pregrasp", "grasp", "squeeze")}
+    files = []
+    for i in range(grasps.ngrasp):
+        record = {
+            "obj_path": str(Path(object_folder).resolve()),
+            "obj_scale": float(scale),
+            "obj_pose": pose.astype(np.float64),
+            "pregrasp_qpos": qpos["pregrasp"][i],
+            "grasp_qpos": qpos["grasp"][i],
+            "squeeze_qpos": qpos["squeeze"][i],
+        }
+        path = folder / f"{i}.npy"
+        np.save(path, record, allow_pickle=True)
+        files.append(path)
+    logger.debug("exported %d grasps of %s to %s", len(files), object_id, folder)
+    return files

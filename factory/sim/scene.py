@@ -1,0 +1,265 @@
+"""Assemble the hand-object validation scene with `mujoco.MjSpec`.
+
+The scene follows the peer evaluator's `HOMjSpec` (DexGraspBench `hand_util.py`): the
+hand MJCF attached under the prefix `hand/`, a freejoint on its top body driven by a mocap
+body through a weld, position actuators with the preset's (or the pack's) kp, stiff
+hand-geom contacts, every geom at condim 4 with friction [0.6, 0.02], and the object as a
+free body with one collision geom per convex piece whose density is set so that the body
+weighs `object_mass`. Welds are built the current way (the relative pose given
+explicitly as identity), which MuJoCo >= 3.17 needs.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from factory.sim.types import Protocol, Scene, SimHand, SimObject
+
+logger = logging.getLogger(__name__)
+
+HAND_PREFIX = "hand/"
+# Contact bitmasks when hand-hand contacts are switched off: hand geoms collide only with
+# geoms whose conaffinity has bit 2 (object pieces and the table).
+_HAND_CONTYPE, _HAND_CONAFFINITY = 2, 0
+_WORLD_CONTYPE, _WORLD_CONAFFINITY = 1, 3
+
+
+def hand_kp(hand: SimHand, protocol: Protocol) -> float:
+    """Return the actuator gain for this hand under this preset (the pack's, else the preset's)."""
+    return float(hand.kp.get(protocol.name, protocol.kp))
+
+
+def _spec(
+    hand: SimHand,
+    obj: SimObject,
+    protocol: Protocol,
+    density: float,
+    margin: float,
+    self_collision: bool,
+):
+    import mujoco
+
+    spec = mujoco.MjSpec()
+    opt = spec.option
+    opt.timestep = protocol.timestep
+    opt.integrator = {
+        "euler": mujoco.mjtIntegrator.mjINT_EULER,
+        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+        "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    }[protocol.integrator]
+    opt.cone = (
+        mujoco.mjtCone.mjCONE_ELLIPTIC
+        if protocol.cone == "elliptic"
+        else mujoco.mjtCone.mjCONE_PYRAMIDAL
+    )
+    opt.noslip_iterations = protocol.noslip_iterations
+    opt.impratio = protocol.impratio
+    disable = 0
+    if not protocol.gravity:
+        disable |= mujoco.mjtDisableBit.mjDSBL_GRAVITY
+    if not protocol.multiccd:
+        disable |= mujoco.mjtDisableBit.mjDSBL_MULTICCD
+    if not protocol.nativeccd:
+        disable |= mujoco.mjtDisableBit.mjDSBL_NATIVECCD
+    opt.disableflags = int(disable)
+
+    if hand.pack is not None:
+        from factory.hands import hand_spec as pack_hand_spec
+
+        hand_spec = pack_hand_spec(hand.pack, protocol.name)
+    else:
+        hand_spec = mujoco.MjSpec.from_file(str(hand.mjcf_path))
+    # The hand's own options lose to the scene's when attached; align them to avoid the
+    # attach-conflict warning.
+    hand_spec.option.impratio = opt.impratio
+    hand_spec.option.integrator = opt.integrator
+    hand_spec.option.cone = opt.cone
+    hand_spec.option.noslip_iterations = opt.noslip_iterations
+    hand_spec.option.timestep = opt.timestep
+    vendor_meshdir = mujoco.MjSpec.from_file(str(hand.mjcf_path)).meshdir
+    mesh_dir = Path(hand.mjcf_path).resolve().parent / (vendor_meshdir or "")
+    for mesh in hand_spec.meshes:
+        if not Path(mesh.file).is_absolute():
+            mesh.file = str(mesh_dir / mesh.file)
+    hand_spec.meshdir = ""
+    kp = hand_kp(hand, protocol)
+    for act in hand_spec.actuators:
+        # A position actuator: force = kp (ctrl - q) - kv qdot (gainprm[0], biasprm[1:3]).
+        act.gainprm[0] = kp
+        act.biasprm[1] = -kp
+    for geom in hand_spec.geoms:
+        geom.solimp[:3] = protocol.hand_solimp
+        geom.solref[:2] = protocol.hand_solref
+        geom.margin = 0.0
+        geom.gap = 0.0
+        if not self_collision and (geom.contype or geom.conaffinity):
+            geom.contype, geom.conaffinity = _HAND_CONTYPE, _HAND_CONAFFINITY
+
+    frame = spec.worldbody.add_frame()
+    frame.attach_body(hand_spec.body(hand.root_body), HAND_PREFIX, "")
+    root = spec.body(HAND_PREFIX + hand.root_body)
+    if not root.joints:
+        root.add_freejoint()
+    spec.worldbody.add_body(name="mocap", mocap=True)
+    # Weld data (mjNEQDATA = 12 values since MuJoCo 3.17): anchor (3), relative pose
+    # (pos 3, quat 4) given as identity, torquescale, one spare value.
+    weld = np.zeros(12)
+    weld[6] = 1.0
+    weld[10] = protocol.weld_torquescale
+    spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_WELD,
+        name1="mocap",
+        name2=HAND_PREFIX + hand.root_body,
+        objtype=mujoco.mjtObj.mjOBJ_BODY,
+        solimp=list(protocol.weld_solimp),
+        data=weld,
+    )
+
+    if protocol.table:
+        spec.worldbody.add_geom(
+            name="table",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            pos=[0, 0, protocol.table_z],
+            size=[0, 0, 1.0],
+            contype=_WORLD_CONTYPE,
+            conaffinity=_WORLD_CONAFFINITY,
+        )
+    body = spec.worldbody.add_body(name="object", pos=obj.pose[:3], quat=obj.pose[3:])
+    body.add_freejoint(name="object")
+    for k, piece in enumerate(obj.pieces):
+        spec.add_mesh(name=f"object_{k:03d}", file=str(piece))
+        body.add_geom(
+            name=f"object_{k:03d}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"object_{k:03d}",
+            density=density,
+            margin=margin,
+            gap=margin,
+            contype=_WORLD_CONTYPE,
+            conaffinity=_WORLD_CONAFFINITY,
+        )
+    for geom in spec.geoms:
+        geom.friction[:2] = protocol.friction
+        geom.condim = protocol.condim
+    return spec
+
+
+def build_scene(
+    hand: SimHand,
+    obj: SimObject,
+    protocol: Protocol,
+    *,
+    margin: float = 0.0,
+    self_collision: bool | None = None,
+) -> Scene:
+    """Build and compile the validation scene of one object.
+
+    Args:
+        hand: the hand (from its pack).
+        obj: the prepared object.
+        protocol: the preset.
+        margin: margin and gap of the object geoms (the contact metrics use
+            `protocol.contact_margin`; simulation uses 0, as the peer does).
+        self_collision: simulate hand-hand contacts; default `protocol.hand_self_collision`.
+
+    Returns:
+        The compiled scene with its index tables.
+
+    """
+    import mujoco
+
+    if self_collision is None:
+        self_collision = protocol.hand_self_collision
+    # Fix the mass through the density: density = m / volume, the volume read from the
+    # mass MuJoCo computes at the reference density.
+    volume = _object_volume(obj)
+    density = protocol.object_mass / volume
+    model = _spec(hand, obj, protocol, density, margin, self_collision).compile()
+    logger.debug(
+        "scene %s/%s: nq %d nv %d ngeom %d", hand.name, obj.id, model.nq, model.nv, model.ngeom
+    )
+
+    root_adr = model.jnt_qposadr[model.body_jntadr[model.body(HAND_PREFIX + hand.root_body).id]]
+    joint_adr = [model.jnt_qposadr[model.joint(HAND_PREFIX + j).id] for j in hand.joint_names]
+    hand_qposadr = np.concatenate([np.arange(root_adr, root_adr + 7), joint_adr]).astype(int)
+
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    moment = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(
+        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+    )
+    joint_dof = [model.jnt_dofadr[model.joint(HAND_PREFIX + j).id] for j in hand.joint_names]
+    ctrl_from_joints = moment[:, joint_dof]
+
+    object_bodyid = model.body("object").id
+    finger_of_body = {}
+    tip_bodies = set()
+    for f, finger in enumerate(hand.fingers):
+        for b in finger.bodies:
+            finger_of_body[model.body(HAND_PREFIX + b).id] = f
+        tip_bodies.add(model.body(HAND_PREFIX + finger.tip_body).id)
+    root_id = model.body(HAND_PREFIX + hand.root_body).id
+    hand_bodies = {b for b in range(model.nbody) if _is_descendant(model, b, root_id)}
+    geom_body = model.geom_bodyid
+    geom_hand = np.array([b in hand_bodies for b in geom_body])
+    geom_finger = np.array([finger_of_body.get(b, -1) for b in geom_body])
+    names = tuple(f.name for f in hand.fingers)
+    return Scene(
+        model=model,
+        hand_qposadr=hand_qposadr,
+        object_qposadr=int(model.jnt_qposadr[model.joint("object").id]),
+        object_bodyid=int(object_bodyid),
+        ctrl_from_joints=ctrl_from_joints,
+        geom_finger=geom_finger,
+        geom_tip=np.array([b in tip_bodies for b in geom_body]),
+        geom_hand=geom_hand,
+        geom_object=geom_body == object_bodyid,
+        finger_names=names,
+        thumb=names.index(hand.thumb),
+        object_mass=float(model.body("object").mass[0]),
+    )
+
+
+def _object_volume(obj: SimObject) -> float:
+    """Return the volume MuJoCo assigns the object's pieces (mass at unit density)."""
+    import mujoco
+
+    spec = mujoco.MjSpec()
+    body = spec.worldbody.add_body(name="object")
+    body.add_freejoint()
+    for k, piece in enumerate(obj.pieces):
+        spec.add_mesh(name=f"object_{k:03d}", file=str(piece))
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"object_{k:03d}", density=1.0)
+    return float(spec.compile().body("object").mass[0])
+
+
+def _is_descendant(model, bodyid: int, rootid: int) -> bool:
+    while bodyid > 0:
+        if bodyid == rootid:
+            return True
+        bodyid = int(model.body_parentid[bodyid])
+    return False
+
+
+def initial_qpos(scene: Scene, hand_qpos: np.ndarray, object_pose: np.ndarray) -> np.ndarray:
+    """Return full qpos vectors for hand poses, the object at `object_pose`.
+
+    Args:
+        scene: the scene.
+        hand_qpos: (ngrasp, nq_hand) hand poses.
+        object_pose: (7,) object xyz + quat wxyz.
+
+    Returns:
+        (ngrasp, nq) qpos, other joints at the model's qpos0.
+
+    """
+    ngrasp = hand_qpos.shape[0]
+    qpos = np.tile(np.asarray(scene.model.qpos0), (ngrasp, 1))
+    qpos[:, scene.hand_qposadr] = hand_qpos
+    qpos[:, scene.object_qposadr : scene.object_qposadr + 7] = object_pose
+    return qpos

@@ -1,0 +1,138 @@
+"""Stage `grasps`: BODex-style grasp synthesis in Warp, one shard per objects shard.
+
+Each shard `<object_id>@<scale>` holds `grasps.npz` (DESIGN.md artifact table):
+`pregrasp`, `grasp`, `squeeze` (B, 7+n) qpos, `joint_names`, `energy_<term>` (B,) for the
+terms `fc` (the chosen force-closure family), `qp` (BODex QP residual), `dist`, `pen`,
+`spen`, `contact_pos`, `contact_normal` (B, m, 3), `qp_force` (B, 6, m, 3), `seed_index`
+(B,). A rejected object gives a file with B = 0. The `batch` shards of one `run` call are
+optimised together in one launch per energy term.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from factory.grasp.types import SynthesisOptions
+from factory.pipeline.stage import RunContext, ShardPlan, Stage, Upstream, register
+
+GRASPS_NPZ = "grasps.npz"
+
+
+@dataclass(frozen=True, kw_only=True)
+class GraspParams(SynthesisOptions):
+    """Parameters of the grasps stage: the hand plus every synthesis option.
+
+    Attributes:
+        hand: shipped hand pack name (`leap`, `shadow`, `allegro`) or a pack YAML path.
+        (the rest): see `factory.grasp.types.SynthesisOptions`; defaults are BODex's.
+
+    """
+
+    hand: str = "leap"
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not isinstance(self.hand, str) or not self.hand:
+            raise ValueError(f"hand: got {self.hand!r} (expected a hand pack name or path)")
+
+
+def _pack_files(hand: str) -> tuple[Path, ...]:
+    spec = importlib.util.find_spec("factory.hands")
+    if spec is None or not spec.submodule_search_locations:
+        return ()
+    shipped = Path(next(iter(spec.submodule_search_locations))) / f"{hand}.yaml"
+    if shipped.is_file():
+        return (shipped,)
+    path = Path(hand)
+    return (path,) if path.is_file() else ()
+
+
+def empty_grasps(nq: int, ncontact: int, joint_names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Return the arrays of a `grasps.npz` with no grasps (a rejected object)."""
+    out = {
+        "pregrasp": np.zeros((0, nq)),
+        "grasp": np.zeros((0, nq)),
+        "squeeze": np.zeros((0, nq)),
+        "joint_names": np.array(joint_names),
+        "contact_pos": np.zeros((0, ncontact, 3)),
+        "contact_normal": np.zeros((0, ncontact, 3)),
+        "qp_force": np.zeros((0, 6, ncontact, 3)),
+        "seed_index": np.zeros(0, np.int64),
+    }
+    for term in ("fc", "qp", "dist", "pen", "spen"):
+        out[f"energy_{term}"] = np.zeros(0)
+    return out
+
+
+@register("grasps")
+class GraspStage(Stage):
+    """Synthesise pre-grasp, grasp and squeeze poses for every object shard."""
+
+    version = "1"
+    Params = GraspParams
+    code = ("factory.grasp", "factory.hands")
+    batch = 64
+
+    def plan(self, upstream: Upstream, params: GraspParams) -> list[ShardPlan]:
+        """Return one shard per upstream objects shard (same name)."""
+        objects = upstream.of_type("objects")
+        files = _pack_files(params.hand)
+        return [
+            ShardPlan(name=name, inputs={objects.id: (name,)}, files=files, items=params.n_seeds)
+            for name in objects.shards
+        ]
+
+    def run(
+        self,
+        shards: list[ShardPlan],
+        upstream: Upstream,
+        params: GraspParams,
+        ctx: RunContext,
+    ) -> None:
+        """Optimise all non-rejected shards of the batch together and write their npz files."""
+        from factory.geometry.io import read_obj
+        from factory.geometry.shard import SURFACE_OBJ, read_record
+        from factory.grasp.synthesize import synthesize
+        from factory.grasp.types import GraspObject
+        from factory.hands import load_hand
+
+        pack = load_hand(params.hand)
+        objects = upstream.of_type("objects")
+        names = pack.joint_names
+        todo, items, rngs = [], [], []
+        for shard in shards:
+            folder = objects.dir(shard.name)
+            record = read_record(folder)
+            if record["rejected"]:
+                empty = empty_grasps(pack.model.nq, pack.model.nfinger, names)
+                np.savez(ctx.out(shard) / GRASPS_NPZ, **empty)
+                ctx.progress.advance(params.n_seeds)
+                continue
+            surface = read_obj(folder / SURFACE_OBJ)
+            length = 0.5 * float(np.linalg.norm(record["obb"]["extents"]))
+            items.append(
+                GraspObject(surface.vertices, surface.faces, np.asarray(record["com"]), length)
+            )
+            rngs.append(ctx.rng(shard))
+            todo.append(shard)
+        if not todo:
+            return
+        results = synthesize(pack, items, params, rngs, ctx.device)
+        for shard, result in zip(todo, results, strict=True):
+            arrays = {
+                "pregrasp": result.pregrasp,
+                "grasp": result.grasp,
+                "squeeze": result.squeeze,
+                "joint_names": np.array(names),
+                "contact_pos": result.contact_pos,
+                "contact_normal": result.contact_normal,
+                "qp_force": result.qp_force,
+                "seed_index": result.seed_index,
+            }
+            arrays |= {f"energy_{k}": v for k, v in result.energy.items()}
+            np.savez(ctx.out(shard) / GRASPS_NPZ, **arrays)
+            ctx.progress.advance(len(result.grasp))

@@ -1,0 +1,62 @@
+"""Fixtures shared by the whole test suite."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+class FactoryCLI:
+    """Runs the `factory` console script of this environment in subprocesses."""
+
+    def __init__(self) -> None:
+        script = Path(sys.executable).parent / "factory"
+        if script.exists():
+            self.command = [str(script)]
+        else:
+            self.command = [
+                sys.executable,
+                "-c",
+                "import sys; from factory.cli import main; sys.exit(main())",
+            ]
+
+    def env(self, pythonpath: tuple[Path, ...] = ()) -> dict[str, str]:
+        """Return the environment with `pythonpath` prepended to PYTHONPATH."""
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(
+            [*map(str, pythonpath), *filter(None, [env.get("PYTHONPATH")])]
+        )
+        return env
+
+    def run(self, *args: str, pythonpath: tuple[Path, ...] = (), timeout: float = 120):
+        """Run `factory ARGS...` to completion; return the CompletedProcess (text)."""
+        return subprocess.run(
+            [*self.command, *args],
+            cwd=ROOT,
+            env=self.env(pythonpath),
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
+
+    def popen(self, *args: str, pythonpath: tuple[Path, ...] = ()) -> subprocess.Popen:
+        """Start `factory ARGS...` without waiting (stdout and stderr discarded)."""
+        return subprocess.Popen(
+            [*self.command, *args],
+            cwd=ROOT,
+            env=self.env(pythonpath),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+
+
+@pytest.fixture
+def factory_cli() -> FactoryCLI:
+    """The `factory` command, run in subprocesses."""
+    return FactoryCLI()
