@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -52,13 +53,17 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def _timed(command: list[str], env: dict[str, str]) -> float:
+def _timed(command: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """Return (wall, CPU) seconds of a subprocess; CPU (user + sys) is less load-sensitive."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(command, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         sys.exit(f"{' '.join(command)} failed ({done.returncode}):\n{done.stderr}")
-    return wall
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
 
 
 def main() -> None:
@@ -68,7 +73,9 @@ def main() -> None:
     parser.add_argument("--device", default="cpu", help="--device handed to the stages")
     parser.add_argument("--repeat", type=int, default=3, help="cached runs timed (best kept)")
     args = parser.parse_args()
-    factory = str(Path(sys.executable).parent / "factory")
+    script = Path(sys.executable).parent / "factory"
+    main = "import sys; from factory.cli import main; sys.exit(main())"
+    factory = [str(script)] if script.exists() else [sys.executable, "-c", main]
     env = dict(
         os.environ, PYTHONPATH=os.pathsep.join([str(PLUGINS), os.environ.get("PYTHONPATH", "")])
     )
@@ -77,15 +84,18 @@ def main() -> None:
         n = max(1, args.shards // 2)
         path.write_text(PIPELINE.format(out=Path(tmp) / "out", n=n))
         shards = 2 * n + 1
-        base = [factory, "run", str(path), "--device", args.device]
-        first = _timed([*base, "--jobs", str(args.jobs)], env)
-        cached = min(_timed(base, env) for _ in range(args.repeat))
+        base = [*factory, "run", str(path), "--device", args.device]
+        first, _ = _timed([*base, "--jobs", str(args.jobs)], env)
+        cached, cpu = min(_timed(base, env) for _ in range(args.repeat))
     print(
         f"machine: {os.cpu_count()} cores (nproc), {_cpu_model()}, python {platform.python_version()}"
     )
     print(f"pipeline: {shards} shards (source {n} -> plus {n} -> total 1), device {args.device}")
     print(f"first run (--jobs {args.jobs}): {first:.2f} s")
-    print(f"second run, all cached (best of {args.repeat}): {cached:.2f} s (limit {LIMIT_S:.1f} s)")
+    print(
+        f"second run, all cached (best of {args.repeat}): {cached:.2f} s wall, {cpu:.2f} s CPU"
+        f" (limit {LIMIT_S:.1f} s wall); load average {os.getloadavg()[0]:.1f}"
+    )
     print(f"ratio first / cached: {first / cached:.1f}x")
     if cached >= LIMIT_S:
         sys.exit(f"cached run took {cached:.2f} s >= {LIMIT_S:.1f} s")

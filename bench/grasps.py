@@ -1,7 +1,7 @@
 """Grasps/s of the Warp grasp synthesis, BODex and DFC energies, per hand, in one run.
 
 Usage:
-    .venv/bin/python bench/grasps.py --device cpu
+    .venv/bin/python bench/grasps.py --device cpu --jobs 2
     .venv/bin/python bench/grasps.py --device cuda --objects 64 --seeds 64
 
 Each (hand, energy) pair first runs a short warm-up (Warp compiles and loads its modules),
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import multiprocessing
 import os
 import platform
 import subprocess
@@ -69,6 +70,30 @@ def run(pack, objs, options, device) -> float:
     return time.perf_counter() - t0
 
 
+def _worker(job):
+    hand, nobj, options, device = job
+    wp.config.quiet = True
+    wp.init()
+    pack = load_hand(hand)
+    objs = objects(nobj)
+    run(pack, objs, dataclasses.replace(options, n_coarse=5, n_pregrasp=5, n_grasp=5), device)
+    return run(pack, objs, options, device)
+
+
+def timed(hand, pack, nobj, options, device, jobs) -> float:
+    """Wall time of the whole batch; with jobs > 1 the objects are split over processes."""
+    if jobs == 1:
+        objs = objects(nobj)
+        run(pack, objs, dataclasses.replace(options, n_coarse=5, n_pregrasp=5, n_grasp=5), device)
+        return run(pack, objs, options, device)
+    # each CPU process runs one Warp thread; all start together, the slowest sets the wall
+    ctx = multiprocessing.get_context("spawn")
+    share = [nobj // jobs + (k < nobj % jobs) for k in range(jobs)]
+    with ctx.Pool(jobs) as pool:
+        walls = pool.map(_worker, [(hand, n, options, device) for n in share if n])
+    return max(walls)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu", help="cpu | cuda | cuda:N")
@@ -79,6 +104,9 @@ def main() -> None:
     parser.add_argument("--objects", type=int, default=2, help="objects per batch")
     parser.add_argument("--seeds", type=int, default=16, help="seeds per object")
     parser.add_argument(
+        "--jobs", type=int, default=1, help="CPU processes (Warp runs one thread each)"
+    )
+    parser.add_argument(
         "--iters-scale", type=float, default=1.0, help="scale of the 300/100/100 schedule"
     )
     args = parser.parse_args()
@@ -87,8 +115,10 @@ def main() -> None:
     shipped = list_hands()
     hands = args.hands or [h for h in ("leap", "shadow", "allegro") if h in shipped]
     print(f"device: {args.device}: {machine(args.device)}")
-    print(f"warp {wp.__version__}; batch {args.objects} objects x {args.seeds} seeds")
-    objs = objects(args.objects)
+    print(
+        f"warp {wp.__version__}; batch {args.objects} objects x {args.seeds} seeds; "
+        f"jobs {args.jobs}"
+    )
     base = SynthesisOptions(n_seeds=args.seeds)
     s = args.iters_scale
     schedule = dict(n_coarse=round(300 * s), n_pregrasp=round(100 * s), n_grasp=round(100 * s))
@@ -97,9 +127,7 @@ def main() -> None:
         rates = {}
         for energy in args.energies:
             opts = dataclasses.replace(base, energy=energy, **schedule)
-            warm = dataclasses.replace(opts, n_coarse=5, n_pregrasp=5, n_grasp=5)
-            run(pack, objs, warm, args.device)
-            wall = run(pack, objs, opts, args.device)
+            wall = timed(hand, pack, args.objects, opts, args.device, args.jobs)
             ngrasp = args.objects * args.seeds
             rates[energy] = ngrasp / wall
             print(

@@ -51,36 +51,11 @@ def _assets() -> Path:
 
 
 def leap_hand():
-    """Return the LEAP hand: from its pack when `factory.hands` has it, else the wheel's MJCF."""
-    from factory.sim.types import Finger, SimHand
+    """Return the LEAP hand from its shipped pack."""
+    from factory.hands import load_hand
+    from factory.sim import sim_hand
 
-    try:
-        from factory.hands import load_hand
-        from factory.sim.hand import sim_hand
-
-        return sim_hand(load_hand("leap"))
-    except ImportError:
-        pass
-    mjcf = _assets() / "playground/assets/mujoco_menagerie/leap_hand/right_hand.xml"
-    joints = tuple(f"{p}_{j}" for p in ("if", "mf", "rf") for j in ("mcp", "rot", "pip", "dip"))
-    joints += ("th_cmc", "th_axl", "th_mcp", "th_ipl")
-    fingers = tuple(
-        Finger(name=n, bodies=tuple(f"{p}_{b}" for b in links), tip_body=f"{p}_ds")
-        for n, p, links in (
-            ("index", "if", ("bs", "px", "md", "ds")),
-            ("middle", "mf", ("bs", "px", "md", "ds")),
-            ("ring", "rf", ("bs", "px", "md", "ds")),
-            ("thumb", "th", ("mp", "bs", "px", "ds")),
-        )
-    )
-    return SimHand(
-        name="leap",
-        mjcf_path=mjcf,
-        root_body="palm",
-        joint_names=joints,
-        fingers=fingers,
-        thumb="thumb",
-    )
+    return sim_hand(load_hand("leap"))
 
 
 def household(name: str):
@@ -178,6 +153,28 @@ def card(device: str) -> str:
     return wp.get_device(device).name
 
 
+def _head(grasps, n: int):
+    from factory.sim.types import GraspSet
+
+    return GraspSet(
+        pregrasp=grasps.pregrasp[:n],
+        grasp=grasps.grasp[:n],
+        squeeze=grasps.squeeze[:n],
+        joint_names=grasps.joint_names,
+    )
+
+
+def _report(rows, base: float, header: bool = False) -> None:
+    if header:
+        print(
+            f"{'backend':45s} {'grasps':>6s} {'succ':>5s} {'wall s':>8s} {'valid/s':>8s} "
+            f"{'x loop':>7s}"
+        )
+    for name, n, wall, ok in rows:
+        rate = n / wall
+        print(f"{name:45s} {n:6d} {ok:5d} {wall:8.2f} {rate:8.2f} {rate / base:7.2f}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu", help="cpu or cuda[:N] (MJWarp runs on cuda)")
@@ -187,6 +184,12 @@ def main() -> None:
         "--distinct", type=int, default=8, help="distinct closing grasps per object"
     )
     parser.add_argument("--loop-grasps", type=int, default=4, help="grasps per object for the loop")
+    parser.add_argument(
+        "--cpu-grasps",
+        type=int,
+        default=0,
+        help="grasps per object for the MuJoCo C rows (default: --grasps)",
+    )
     parser.add_argument("--threads", type=int, default=2, help="threads of the `mujoco` row")
     parser.add_argument("--protocol", default="dexgraspbench")
     parser.add_argument(
@@ -217,46 +220,43 @@ def main() -> None:
     print(f"machine: {machine()}; protocol {protocol.name} v{protocol.version} {overrides}")
     print(
         f"{len(objs)} objects x {args.grasps} grasps ({', '.join(o.id for o in objs)}); "
-        f"grasps made in {time.perf_counter() - t0:.1f} s"
+        f"grasps made in {time.perf_counter() - t0:.1f} s",
+        flush=True,
     )
     ngrasp = sum(g.ngrasp for _, g in jobs)
-
-    loop_jobs = [(o, g) for o, g in jobs]
-    loop_jobs = [
-        (
-            o,
-            type(g)(
-                pregrasp=g.pregrasp[: args.loop_grasps],
-                grasp=g.grasp[: args.loop_grasps],
-                squeeze=g.squeeze[: args.loop_grasps],
-                joint_names=g.joint_names,
-            ),
-        )
-        for o, g in loop_jobs
-    ]
+    loop_jobs = [(o, _head(g, args.loop_grasps)) for o, g in jobs]
     nloop = sum(g.ngrasp for _, g in loop_jobs)
     wall, ok = run_loop(hand, loop_jobs, protocol)
     base = nloop / wall
     rows = [("loop (DexGraspBench way, 1 process)", nloop, wall, ok)]
-    wall, ok = timed(hand, jobs, protocol, backend="mujoco", nthread=args.threads)
-    rows.append((f"mujoco rollout, {args.threads} threads", ngrasp, wall, ok))
+    _report(rows[-1:], base, header=True)
+    cpu_jobs = [(o, _head(g, args.cpu_grasps or args.grasps)) for o, g in jobs]
+    ncpu_grasp = sum(g.ngrasp for _, g in cpu_jobs)
+    wall, ok = timed(hand, cpu_jobs, protocol, backend="mujoco", nthread=args.threads)
+    rows.append((f"mujoco rollout, {args.threads} threads", ncpu_grasp, wall, ok))
+    _report(rows[-1:], base)
     ncpu = os.cpu_count() or 1
     if ncpu != args.threads:
-        wall, ok = timed(hand, jobs, protocol, backend="mujoco", nthread=ncpu)
-        rows.append((f"mujoco rollout, all {ncpu} cores", ngrasp, wall, ok))
+        wall, ok = timed(hand, cpu_jobs, protocol, backend="mujoco", nthread=ncpu)
+        rows.append((f"mujoco rollout, all {ncpu} cores", ncpu_grasp, wall, ok))
+        _report(rows[-1:], base)
     if args.device.startswith("cuda"):
-        timed(hand, jobs[:1], protocol, backend="mujoco_warp", device=args.device)  # compile
+        t0 = time.perf_counter()
+        timed(
+            hand,
+            [(jobs[0][0], _head(jobs[0][1], 2))],
+            protocol,
+            backend="mujoco_warp",
+            device=args.device,
+        )
+        print(f"(mujoco_warp compile and warm-up: {time.perf_counter() - t0:.1f} s)", flush=True)
         wall, ok = timed(hand, jobs, protocol, backend="mujoco_warp", device=args.device)
         rows.append((f"mujoco_warp on {card(args.device)}", ngrasp, wall, ok))
+        _report(rows[-1:], base)
     if args.warp_cpu:
         wall, ok = timed(hand, jobs, protocol, backend="mujoco_warp", device="cpu")
         rows.append(("mujoco_warp on Warp cpu", ngrasp, wall, ok))
-    print(
-        f"{'backend':45s} {'grasps':>6s} {'succ':>5s} {'wall s':>8s} {'valid/s':>8s} {'x loop':>7s}"
-    )
-    for name, n, wall, ok in rows:
-        rate = n / wall
-        print(f"{name:45s} {n:6d} {ok:5d} {wall:8.2f} {rate:8.2f} {rate / base:7.2f}")
+        _report(rows[-1:], base)
     cpu_all = [r for r in rows if r[0].startswith("mujoco rollout, all")]
     gpu = [r for r in rows if r[0].startswith("mujoco_warp on") and "cpu" not in r[0]]
     if cpu_all and gpu:

@@ -20,6 +20,11 @@ def _record(loader: _PositionLoader, node: yaml.Node, path: KeyPath) -> None:
     loader.positions[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
     if isinstance(node, yaml.MappingNode):
         for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                mark = key_node.start_mark
+                raise yaml.MarkedYAMLError(
+                    problem="mapping keys must be plain scalars", problem_mark=mark
+                )
             key = key_node.value
             loader.positions[(*path, key)] = (
                 key_node.start_mark.line + 1,

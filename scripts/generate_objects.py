@@ -52,6 +52,7 @@ def build(seed: int) -> dict[str, str]:
 
 
 def main() -> int:
+    """Write (or with --check compare) the procedural set; return the exit code."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=PROCEDURAL_DIR)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from factory.dataset.reader import CorruptFile, read_episode
+from factory.dataset.reader import CorruptFile, read_episodes
 from factory.dataset.types import EpisodeMeta
 from factory.dataset.writer import file_sha256
 
@@ -125,33 +125,24 @@ def _build(
     tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
     arrays: dict[str, np.ndarray] = {}
     held, offsets, used = [], [0], 0
-    failed: set[str] = set()
-    for meta in chosen:
-        if meta.file in failed:
-            continue
+    for name in good:
+        metas = [e for e in chosen if e.file == name]
         try:
-            steps = read_episode(folder / meta.file, meta)
-        except CorruptFile as exc:
-            failed.add(meta.file)
-            skipped[meta.file] = str(exc)
-            continue
-        for key, value in steps.items():
-            if key not in arrays:
-                arrays[key] = np.lib.format.open_memmap(
-                    tmp / f"{key}.npy",
-                    mode="w+",
-                    dtype=value.dtype,
-                    shape=(total, *value.shape[1:]),
-                )
-            arrays[key][used : used + len(value)] = value
-        used += meta.nstep
-        held.append(meta.index)
-        offsets.append(used)
-    # Drop episodes of files that failed part-way: their steps sit between good ones.
-    if failed:
-        keep = [i for i, e in enumerate(held) if episodes[e].file not in failed]
-        held, offsets = _compact(arrays, held, offsets, keep)
-        used = offsets[-1]
+            for meta, steps in read_episodes(folder / name, metas):
+                for key, value in steps.items():
+                    if key not in arrays:
+                        arrays[key] = np.lib.format.open_memmap(
+                            tmp / f"{key}.npy",
+                            mode="w+",
+                            dtype=value.dtype,
+                            shape=(total, *value.shape[1:]),
+                        )
+                    arrays[key][used : used + len(value)] = value
+                used += meta.nstep
+                held.append(meta.index)
+                offsets.append(used)
+        except CorruptFile as exc:  # raised before any of the file's episodes is yielded
+            skipped[name] = str(exc)
     for name, reason in skipped.items():
         logger.warning("decoded cache: leaving out %s (%s)", name, reason)
     for value in arrays.values():
@@ -162,19 +153,6 @@ def _build(
         tmp.rename(target)
     except OSError:  # another process built it first
         shutil.rmtree(tmp, ignore_errors=True)
-
-
-def _compact(arrays, held, offsets, keep):
-    """Move the kept episodes' steps to the front of each array; return new held/offsets."""
-    new_held, new_offsets, cursor = [], [0], 0
-    for i in keep:
-        lo, hi = offsets[i], offsets[i + 1]
-        for value in arrays.values():
-            value[cursor : cursor + hi - lo] = value[lo:hi]
-        cursor += hi - lo
-        new_held.append(held[i])
-        new_offsets.append(cursor)
-    return new_held, new_offsets
 
 
 def _load(target: Path) -> DecodedCache:

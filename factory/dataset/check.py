@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from factory.dataset import manifest, topics
-from factory.dataset.reader import CorruptFile, error_reason, read_episode
+from factory.dataset.reader import TRUNCATED, CorruptFile, error_reason, is_finished, read_episode
 from factory.dataset.schemas import BY_TOPIC, violations
 from factory.dataset.types import CheckResult, EpisodeMeta, Issue
 from factory.dataset.writer import file_sha256
@@ -66,6 +66,8 @@ def _check_file(path: Path, entry: dict, episodes: list[EpisodeMeta]) -> list[st
         issues.append(f"size {path.stat().st_size} bytes (manifest says {entry['bytes']})")
     if file_sha256(path) != entry["sha256"]:
         issues.append("sha256 differs from the manifest")
+    if not is_finished(path):
+        return [*issues, TRUNCATED]
     try:
         issues += _check_records(path)
     except Exception as exc:  # mcap raises many types for a damaged file

@@ -76,8 +76,10 @@ class Dataset:
         meta = self.episodes[index]
         try:
             return read_episode(self.folder / meta.file, meta)
-        except (CorruptFile, OSError) as exc:
-            raise FactoryError(f"{self.folder / meta.file}: {exc}") from None
+        except CorruptFile as exc:  # its message starts with the file name
+            raise FactoryError(f"{self.folder}/{exc}") from None
+        except OSError as exc:
+            raise FactoryError(f"{self.folder / meta.file}: {exc.strerror}") from None
 
     def __iter__(self) -> Iterator[tuple[EpisodeMeta, dict[str, np.ndarray]]]:
         """Yield (metadata, step arrays) per episode, skipping damaged files with a warning."""

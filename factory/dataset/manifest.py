@@ -45,18 +45,18 @@ def assign_splits(
         rng: shuffles the objects (sorted first, so the result depends only on the seed).
 
     Returns:
-        object id -> split. Each split with a non-zero share gets at least one object when
-        there are enough objects; train always keeps at least one.
+        object id -> split. Each split with a non-zero share gets at least one object
+        while train keeps at least one (test before val when objects are few).
 
     """
     objects = sorted(set(object_ids))
     order = [objects[i] for i in rng.permutation(len(objects))]
     n = len(objects)
-    counts = [int(round(f * n)) for f in fractions[1:]]
-    wanted = sum(1 for f in fractions if f > 0)
-    if n >= wanted:
-        counts = [max(c, 1) if f > 0 else 0 for c, f in zip(counts, fractions[1:], strict=True)]
-    while sum(counts) > n - 1 and sum(counts) > 0:
+    counts = [int(round(f * n)) for f in fractions[1:]]  # [val, test]
+    for which in (1, 0):  # a test object matters more than a val object when few
+        if fractions[1 + which] > 0 and counts[which] == 0 and sum(counts) < n - 1:
+            counts[which] = 1
+    while sum(counts) > max(n - 1, 0):
         counts[int(np.argmax(counts))] -= 1
     nval, ntest = counts
     split = {}

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +20,22 @@ from factory.dataset.types import EpisodeMeta
 logger = logging.getLogger(__name__)
 
 
+MAGIC = b"\x89MCAP0\r\n"  # MCAP files start and end with it
+TRUNCATED = "truncated: no MCAP footer at the end (expected a finished file)"
+
+
 class CorruptFile(Exception):
     """An MCAP file cannot be read (truncated, bad CRC, missing records)."""
+
+
+def is_finished(path: Path) -> bool:
+    """Return whether a file ends with the MCAP magic (a writer that finished it)."""
+    with open(path, "rb") as f:
+        f.seek(0, 2)
+        if f.tell() < 2 * len(MAGIC):
+            return False
+        f.seek(-len(MAGIC), 2)
+        return f.read() == MAGIC
 
 
 def _parse_meta(record: dict[str, str], file: str) -> EpisodeMeta:
@@ -52,6 +67,8 @@ def read_episodes_meta(path: Path) -> list[EpisodeMeta]:
     """
     from mcap.reader import make_reader
 
+    if not is_finished(path):
+        raise CorruptFile(f"{path.name}: {TRUNCATED}")
     try:
         with open(path, "rb") as f:
             reader = make_reader(f)
@@ -70,6 +87,60 @@ def error_reason(exc: Exception) -> str:
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
+def _wanted(meta: EpisodeMeta) -> list[str]:
+    cameras = [k[len(topics.RGB_PREFIX) :] for k in meta.arrays if k.startswith(topics.RGB_PREFIX)]
+    return [
+        topics.JOINT_STATES,
+        topics.TF,
+        topics.ACTION,
+        topics.TACTILE,
+        topics.ROOT_VELOCITY,
+        *(topics.CAMERA_PREFIX + c for c in cameras),
+    ]
+
+
+def read_episodes(
+    path: Path, metas: list[EpisodeMeta], validate_crcs: bool = False
+) -> Iterator[tuple[EpisodeMeta, dict[str, np.ndarray]]]:
+    """Decode several episodes of one file in a single pass over its messages.
+
+    Faster than one `read_episode` per episode (each chunk is decompressed once); used
+    to build the decoded cache.
+
+    Yields:
+        (metadata, step arrays) per episode, in `metas` order.
+
+    Raises:
+        CorruptFile: the file cannot be decoded or an episode is incomplete.
+    """
+    from mcap.reader import make_reader
+
+    if not metas:
+        return
+    if not is_finished(path):
+        raise CorruptFile(f"{path.name}: {TRUNCATED}")
+    order = sorted(metas, key=lambda m: m.start_ns)
+    starts = np.array([m.start_ns for m in order])
+    wanted = sorted({t for m in order for t in _wanted(m)})
+    raw = [{t: [] for t in _wanted(m)} for m in order]
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f, validate_crcs=validate_crcs)
+            for _, channel, message in reader.iter_messages(
+                topics=wanted, starting_at=order[0].start_ns, ending_at=order[-1].end_ns
+            ):
+                slot = int(np.searchsorted(starts, message.log_time, side="right")) - 1
+                if slot >= 0 and message.log_time <= order[slot].end_ns:
+                    bucket = raw[slot].get(channel.topic)
+                    if bucket is not None:
+                        bucket.append(message.data)
+    except Exception as exc:
+        raise CorruptFile(f"{path.name}: cannot decode ({error_reason(exc)})") from None
+    decoded = {m.index: _assemble(path, m, r) for m, r in zip(order, raw, strict=True)}
+    for meta in metas:
+        yield meta, decoded[meta.index]
+
+
 def read_episode(path: Path, meta: EpisodeMeta, validate_crcs: bool = False) -> dict:
     """Decode one episode into its step arrays, as recorded.
 
@@ -85,21 +156,12 @@ def read_episode(path: Path, meta: EpisodeMeta, validate_crcs: bool = False) -> 
         CorruptFile: the file cannot be decoded or the episode is incomplete.
 
     """
-    from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
-    from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
-    from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
     from mcap.reader import make_reader
 
-    cameras = [k[len(topics.RGB_PREFIX) :] for k in meta.arrays if k.startswith(topics.RGB_PREFIX)]
-    wanted = [
-        topics.JOINT_STATES,
-        topics.TF,
-        topics.ACTION,
-        topics.TACTILE,
-        topics.ROOT_VELOCITY,
-        *(topics.CAMERA_PREFIX + c for c in cameras),
-    ]
+    wanted = _wanted(meta)
     raw: dict[str, list[bytes]] = {t: [] for t in wanted}
+    if not is_finished(path):
+        raise CorruptFile(f"{path.name}: {TRUNCATED}")
     try:
         with open(path, "rb") as f:
             reader = make_reader(f, validate_crcs=validate_crcs)
@@ -111,6 +173,16 @@ def read_episode(path: Path, meta: EpisodeMeta, validate_crcs: bool = False) -> 
         raise CorruptFile(
             f"{path.name}: cannot decode episode {meta.index} ({error_reason(exc)})"
         ) from None
+    return _assemble(path, meta, raw)
+
+
+def _assemble(path: Path, meta: EpisodeMeta, raw: dict[str, list[bytes]]) -> dict:
+    """Turn one episode's raw messages (by topic, in log order) into its step arrays."""
+    from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+    from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
+    from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+
+    cameras = [k[len(topics.RGB_PREFIX) :] for k in meta.arrays if k.startswith(topics.RGB_PREFIX)]
     nstep = meta.nstep
     short = [t for t, msgs in raw.items() if len(msgs) != nstep]
     if short:

@@ -4,7 +4,8 @@ Each item is anchored at one step `s` of one episode and holds `history` (K) ste
 observations ending at `s` and `horizon` (H) actions starting at `s`. Near an episode's
 start the history repeats the first step; near its end the actions repeat the last one
 and `action_is_pad` marks them, as LeRobot's `delta_timestamps` windows do. Arrays are
-normalised with the dataset's stored statistics (`(x - mean) / std`, std 0 -> 1).
+normalised with the dataset's stored statistics (`(x - mean) / std`; an element whose
+std is below `STD_FLOOR`, a constant one, is only centred).
 
 Batched reads are the fast path: `__getitems__` gathers a whole batch with one fancy
 index per key, and `collate` passes that batch through the `DataLoader` unchanged.
@@ -30,6 +31,7 @@ ACTION_IS_PAD = "action_is_pad"
 EPISODE = "episode_index"
 STEP = "frame_index"
 DEFAULT_OBS = (topics.QPOS, topics.OBJECT_POSE)
+STD_FLOOR = 1e-6  # below this an element counts as constant (its std is float rounding)
 
 
 class WindowDataset(torch.utils.data.Dataset):
@@ -97,7 +99,7 @@ class WindowDataset(torch.utils.data.Dataset):
         self._scale: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for key in (*self.obs_keys, topics.ACTION_KEY):
             if normalize and key in stats and cache.arrays[key].dtype.kind == "f":
-                std = np.where(stats[key].std > 0, stats[key].std, 1.0)
+                std = np.where(stats[key].std > STD_FLOOR, stats[key].std, 1.0)
                 self._scale[key] = (
                     stats[key].mean.astype(np.float32),
                     (1.0 / std).astype(np.float32),

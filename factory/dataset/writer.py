@@ -281,6 +281,11 @@ class _File:
         object_pose = np.asarray(steps[topics.OBJECT_POSE], np.float64)
         wrist_pose = np.asarray(steps[topics.WRIST_POSE], np.float64)
         xpos, xquat, contacts = scene.link_poses(qpos, list(record.joint_names), object_pose)
+        # Plain floats once per episode: protobuf setters are much faster on them.
+        root_list = qpos[:, :7].tolist()
+        link_list = np.concatenate([xpos, xquat], axis=2).tolist()  # (T, nlink, 7)
+        object_list = object_pose.tolist()
+        wrist_list = wrist_pose.tolist()
         if obj.object_id not in self.objects:
             self.objects.add(obj.object_id)
             self.mcap.add_attachment(
@@ -329,11 +334,12 @@ class _File:
                 joints.joints.add(name=name, position=qpos[s, 7 + j], velocity=qvel[s, 6 + j])
             self._write(topics.JOINT_STATES, ns, joints.SerializeToString(), JointStates)
             tf = FrameTransforms()
-            _transform(tf, ns, topics.ROOT_FRAME, qpos[s, :3], qpos[s, 3:7])
-            for k, link in enumerate(scene.link_names):
-                _transform(tf, ns, link, xpos[s, k], xquat[s, k])
-            _transform(tf, ns, topics.OBJECT_FRAME, object_pose[s, :3], object_pose[s, 3:])
-            _transform(tf, ns, topics.WRIST_TARGET_FRAME, wrist_pose[s, :3], wrist_pose[s, 3:])
+            stamp = _stamp(ns)
+            _transform(tf, stamp, topics.ROOT_FRAME, root_list[s])
+            for link, pose in zip(scene.link_names, link_list[s], strict=True):
+                _transform(tf, stamp, link, pose)
+            _transform(tf, stamp, topics.OBJECT_FRAME, object_list[s])
+            _transform(tf, stamp, topics.WRIST_TARGET_FRAME, wrist_list[s])
             self._write(topics.TF, ns, tf.SerializeToString(), FrameTransforms)
             marks = _contact_update(ns, contacts[s], SceneUpdate)
             self._write(topics.CONTACTS, ns, marks.SerializeToString(), SceneUpdate)
@@ -427,13 +433,22 @@ def _stamp(ns: int):
     return Timestamp(seconds=ns // 10**9, nanos=ns % 10**9)
 
 
-def _transform(tf, ns: int, child: str, pos: np.ndarray, quat_wxyz: np.ndarray) -> None:
-    """Append `world -> child`; Foxglove quaternions are xyzw, ours wxyz."""
-    item = tf.transforms.add(parent_frame_id=topics.WORLD_FRAME, child_frame_id=child)
-    item.timestamp.FromNanoseconds(ns)
-    item.translation.x, item.translation.y, item.translation.z = (float(v) for v in pos)
-    w, x, y, z = (float(v) for v in quat_wxyz)
-    item.rotation.x, item.rotation.y, item.rotation.z, item.rotation.w = x, y, z, w
+def _transform(tf, stamp, child: str, pose: list[float]) -> None:
+    """Append `world -> child` from `[x, y, z, qw, qx, qy, qz]`; Foxglove's quaternion is xyzw."""
+    from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+    from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
+    from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+
+    x, y, z, qw, qx, qy, qz = pose
+    tf.transforms.append(
+        FrameTransform(
+            timestamp=stamp,
+            parent_frame_id=topics.WORLD_FRAME,
+            child_frame_id=child,
+            translation=Vector3(x=x, y=y, z=z),
+            rotation=Quaternion(x=qx, y=qy, z=qz, w=qw),
+        )
+    )
 
 
 def _color(entity_model, rgba) -> None:
@@ -475,17 +490,27 @@ def _model(entity, stl: bytes, rgba) -> None:
 
 def _contact_update(ns: int, points: np.ndarray, SceneUpdate):
     """Build one step's contact markers (replacing the previous step's)."""
+    from foxglove_schemas_protobuf.Color_pb2 import Color
+    from foxglove_schemas_protobuf.Pose_pb2 import Pose
+    from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
+    from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
+    from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+
     update = SceneUpdate()
     entity = update.entities.add(frame_id=topics.WORLD_FRAME, id="contacts")
     entity.timestamp.FromNanoseconds(ns)
-    for p in points:
-        sphere = entity.spheres.add()
-        sphere.pose.position.x, sphere.pose.position.y, sphere.pose.position.z = (
-            float(v) for v in p
+    size = Vector3(x=2 * CONTACT_RADIUS, y=2 * CONTACT_RADIUS, z=2 * CONTACT_RADIUS)
+    r, g, b, a = _CONTACT_RGBA
+    color = Color(r=r, g=g, b=b, a=a)
+    identity = Quaternion(w=1.0)
+    entity.spheres.extend(
+        SpherePrimitive(
+            pose=Pose(position=Vector3(x=x, y=y, z=z), orientation=identity),
+            size=size,
+            color=color,
         )
-        sphere.pose.orientation.w = 1.0
-        sphere.size.x = sphere.size.y = sphere.size.z = 2 * CONTACT_RADIUS
-        _color(sphere, _CONTACT_RGBA)
+        for x, y, z in points.tolist()
+    )
     return update
 
 

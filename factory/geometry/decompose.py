@@ -4,6 +4,7 @@ CoACD runs on the unit-scale mesh (as MeshProcess runs it on `normalized.obj`), 
 decomposition serves every scale. Each piece is replaced by its convex hull (CoACD's
 pieces are hulls up to round-off; MuJoCo takes the hull of a mesh geom anyway), and the
 pieces are ordered by their centroids so the files are numbered the same on every run.
+A mesh that already fills its convex hull is returned as that hull without running CoACD.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from factory.geometry.types import CoacdOptions, MeshRejected, TriMesh
 logger = logging.getLogger(__name__)
 
 _MIN_PIECE_VOLUME = 1e-9  # unit scale; slivers below this carry no mass and break inertia
+_CONVEX_FILL = 0.999  # volume / hull volume above which a mesh is its own single piece
 
 
 def decompose(mesh: TriMesh, options: CoacdOptions) -> tuple[TriMesh, ...]:
@@ -31,10 +33,17 @@ def decompose(mesh: TriMesh, options: CoacdOptions) -> tuple[TriMesh, ...]:
 
     Raises:
         MeshRejected: CoACD returned no piece with volume.
+
     """
     import coacd
     import trimesh
 
+    solid = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    hull = solid.convex_hull
+    if solid.volume >= _CONVEX_FILL * hull.volume:
+        # Already convex: CoACD would return the hull after seconds of search.
+        logger.debug("coacd: skipped, the mesh fills %.4f of its hull", solid.volume / hull.volume)
+        return (TriMesh(np.asarray(hull.vertices), np.asarray(hull.faces, np.int64)),)
     coacd.set_log_level("error")
     parts = coacd.run_coacd(
         coacd.Mesh(mesh.vertices, mesh.faces),

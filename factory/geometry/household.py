@@ -53,11 +53,19 @@ def household_files(name: str) -> tuple[Path, ...]:
     )
 
 
+def household_inputs(name: str) -> tuple[Path, ...]:
+    """Return every file that shapes object `name`: its visual meshes and the two MJCF includes."""
+    folder = household_dir()
+    assert folder is not None, "envpool-assets-mujoco-large is not installed"
+    return (*household_files(name), folder / name / "assets.xml", folder / name / "body.xml")
+
+
 def load_household(name: str, max_faces: int) -> TriMesh:
     """Return the visual meshes of `name` as one mesh, with the MJCF's mesh scales and offsets.
 
     Raises:
         MeshRejected: a part cannot be read or the union breaks a mesh check.
+
     """
     folder = household_dir()
     assert folder is not None, "envpool-assets-mujoco-large is not installed"

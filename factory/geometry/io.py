@@ -31,6 +31,7 @@ def load_mesh(path: Path, max_faces: int) -> TriMesh:
     Raises:
         MeshRejected: unsupported format, unreadable file, no triangles, too many
             triangles, or non-finite vertices.
+
     """
     import trimesh
 
@@ -58,6 +59,7 @@ def checked(mesh: TriMesh, max_faces: int) -> TriMesh:
 
     Raises:
         MeshRejected: naming the first check that failed.
+
     """
     if mesh.nface == 0:
         raise MeshRejected("empty mesh (0 triangles)")

@@ -21,6 +21,7 @@ def mass_properties(pieces: Sequence[TriMesh], mass: float) -> MassProperties:
     Args:
         pieces: closed convex pieces in the object frame, m.
         mass: total mass, kg.
+
     """
     import trimesh
 

@@ -25,6 +25,7 @@ def object_mjcf(model: str, surface_file: str, piece_files: Sequence[str], densi
         surface_file: the watertight surface OBJ, relative to the MJCF file.
         piece_files: convex piece OBJs, relative to the MJCF file, in piece order.
         density: kg/m^3 for every piece, chosen so the pieces weigh the object's mass.
+
     """
     meshes = [f'    <mesh name="{SURFACE}" file="{surface_file}"/>']
     geoms = [

@@ -28,6 +28,7 @@ def normalize(mesh: TriMesh) -> tuple[TriMesh, np.ndarray, float]:
 
     Raises:
         MeshRejected: the box is a point (all vertices coincide).
+
     """
     lower, upper = bounds(mesh)
     center = (lower + upper) / 2.0

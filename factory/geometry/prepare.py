@@ -37,6 +37,7 @@ class PrepareOptions:
         repair_resolution: voxels across the bounding-box diagonal for a repair remesh.
         max_parts: reject repairs that fall apart into more solids than this.
         coacd: convex decomposition settings.
+
     """
 
     max_input_faces: int = 2_000_000
@@ -51,6 +52,7 @@ def read_source(source: ObjectSource, max_input_faces: int) -> TriMesh:
 
     Raises:
         MeshRejected: the file cannot be read or breaks a basic mesh check.
+
     """
     if source.kind is SourceKind.HOUSEHOLD:
         return load_household(source.id, max_input_faces)
@@ -62,6 +64,7 @@ def prepare(mesh: TriMesh, options: PrepareOptions) -> PreparedObject:
 
     Raises:
         MeshRejected: zero volume, unrepairable, or no convex piece.
+
     """
     unit, _, _ = normalize(mesh)
     watertight, method = repair(unit, options.repair_resolution, options.max_parts)

@@ -30,6 +30,7 @@ class ProceduralObject:
         kind: generator name.
         params: the drawn parameters (JSON-ready floats).
         mesh: the closed surface.
+
     """
 
     id: str

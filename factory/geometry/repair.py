@@ -41,6 +41,7 @@ def repair(mesh: TriMesh, resolution: int, max_parts: int) -> tuple[TriMesh, str
 
     Raises:
         MeshRejected: flat or zero-volume input, or no usable solid after remeshing.
+
     """
     extents = np.ptp(mesh.vertices[np.unique(mesh.faces)], axis=0)
     if extents.min() < _MIN_THICKNESS:
@@ -140,6 +141,7 @@ def remesh(mesh: TriMesh, resolution: int, edge_length: float):
 
     Returns:
         A manifold3d `Manifold` (empty if no voxel encloses volume).
+
     """
     import manifold3d
     import trimesh

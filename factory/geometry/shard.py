@@ -37,6 +37,7 @@ def write_shard(
         prepared: the unit-scale object.
         scale: bounding-box half-diagonal, m.
         mass: total mass, kg.
+
     """
     surface = scaled(prepared.surface, scale)
     pieces = [scaled(piece, scale) for piece in prepared.pieces]

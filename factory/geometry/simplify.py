@@ -31,6 +31,7 @@ def simplify(mesh: TriMesh, max_faces: int, resolution: int) -> TriMesh:
 
     Raises:
         MeshRejected: the budget is not met after remeshing.
+
     """
     import fast_simplification
     import manifold3d

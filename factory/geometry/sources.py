@@ -69,6 +69,7 @@ def resolve(entries: list[Any], base_dir: Path) -> list[ObjectSource]:
     Raises:
         ValueError: a path does not exist, a glob matches no mesh file, the procedural
             set or the household wheel is missing, or two entries give the same object id.
+
     """
     objects: list[ObjectSource] = []
     for entry in entries:
@@ -89,6 +90,7 @@ def procedural_manifest() -> dict[str, Any]:
 
     Raises:
         ValueError: the committed set is missing.
+
     """
     path = PROCEDURAL_DIR / "manifest.json"
     if not path.is_file():
@@ -146,7 +148,7 @@ def _resolve_one(entry: Any, base_dir: Path) -> list[ObjectSource]:
             id=_ID.sub("_", p.stem),
             kind=SourceKind.FILE,
             files=(p,),
-            license="as stated by the file's provider",
+            license="unknown (user-supplied file)",
             description=entry if len(meshes) == 1 else f"{entry} ({p.name})",
         )
         for p in meshes
@@ -157,7 +159,7 @@ def _household(name: str, description: str) -> ObjectSource:
     return ObjectSource(
         id=name,
         kind=SourceKind.HOUSEHOLD,
-        files=household.household_files(name),
+        files=household.household_inputs(name),
         license=household.LICENSE,
         description=description,
     )

@@ -28,6 +28,7 @@ class TriMesh:
     Attributes:
         vertices: (nvert, 3) float64 vertex positions.
         faces: (nface, 3) int64 vertex indices, counter-clockwise seen from outside.
+
     """
 
     vertices: np.ndarray
@@ -51,10 +52,11 @@ class ObjectSource:
     Attributes:
         id: object id, the part of the shard name before `@` (`mug`, `box_000`).
         kind: file, procedural or household.
-        files: mesh files the object is built from (several for multi-part household
-            objects); their content enters the shard key.
+        files: files the object is built from (a household object's visual meshes and
+            its `assets.xml` and `body.xml`); their content enters the shard key.
         license: licence of the mesh, as stated by its source.
         description: what the user wrote that selected it (`household:[mug]`, a path).
+
     """
 
     id: str
@@ -77,6 +79,7 @@ class CoacdOptions:
         mcts_nodes: children per tree-search node.
         mcts_max_depth: tree-search depth.
         seed: CoACD's random seed; fixed so reruns give the same pieces.
+
     """
 
     threshold: float = 0.05
@@ -100,6 +103,7 @@ class PreparedObject:
         pieces: convex pieces (CoACD), unit scale, in a fixed order.
         repair: how the surface was made watertight: `none`, `cleaned` or `remeshed`.
         source_nface: triangles of the input mesh before any processing.
+
     """
 
     surface: TriMesh
@@ -118,6 +122,7 @@ class MassProperties:
         volume: m^3.
         com: (3,) centre of mass in the object frame, m.
         inertia: (3, 3) inertia tensor about `com`, object-frame axes, kg m^2.
+
     """
 
     mass: float
@@ -135,6 +140,7 @@ class OrientedBox:
         center: (3,) box centre in the object frame, m.
         extents: (3,) full edge lengths along the box axes, m.
         rotation: (3, 3) columns are the box axes in the object frame.
+
     """
 
     center: np.ndarray

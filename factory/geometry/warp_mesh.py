@@ -28,6 +28,7 @@ class SurfaceQuery:
         sdf: (B, n) float32 signed distance, m, negative inside.
         closest: (B, n) vec3 closest surface point, m.
         normal: (B, n) vec3 unit gradient of the signed distance (outward at the surface).
+
     """
 
     sdf: wp.array
@@ -88,6 +89,7 @@ def query_surface(
         points: (B, n) vec3 query points in each mesh's frame, m.
         max_dist: search radius, m; points farther away get sdf = max_dist, zero normal.
         out: preallocated result on the same device (allocated if None).
+
     """
     nbatch, npoint = points.shape
     if meshes.shape[0] != nbatch:

@@ -37,16 +37,16 @@ def _qp_energy_kernel(ncontact: int) -> wp.Kernel:
     ):
         graspid, wrenchid = wp.tid()
         pid = graspid * 6 + wrenchid
-        k = force_in[pid, 3 * wp.static(ncontact)]
+        k = force_in[3 * wp.static(ncontact), pid]
         rf = -k * wp.vec3(target_in[wrenchid, 0], target_in[wrenchid, 1], target_in[wrenchid, 2])
         rt = -k * wp.vec3(target_in[wrenchid, 3], target_in[wrenchid, 4], target_in[wrenchid, 5])
         for i in range(wp.static(ncontact)):
             n = normal_in[graspid, i]
             d, e = contact_frame(n)
             F = (
-                force_in[pid, 3 * i] * n
-                + force_in[pid, 3 * i + 1] * d
-                + force_in[pid, 3 * i + 2] * e
+                force_in[3 * i, pid] * n
+                + force_in[3 * i + 1, pid] * d
+                + force_in[3 * i + 2, pid] * e
             )
             p = (pos_in[graspid, i] - centre_in[graspid]) / length_in[graspid]
             rf = rf + F
@@ -72,7 +72,7 @@ def qp_energy(
         normal: (B, m) vec3 inward unit normals.
         centre: (B,) vec3 object gravity centres, m.
         length: (B,) torque normalisation, m.
-        force: (B*6, 3m + 1) fixed QP solutions [f_1 .. f_m, k] (`BatchedQP.x`).
+        force: (3m + 1, B*6) fixed QP solutions [f_1 .. f_m, k] (`BatchedQP.x`).
         target: (6, 6) unit target wrenches.
         energy: (B,) accumulated energy (zero it first).
 

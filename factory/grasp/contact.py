@@ -26,11 +26,46 @@ logger = logging.getLogger(__name__)
 
 _MAX_DIST = 10.0
 
+FAR = 0.02
+"""Bound on how far one optimiser step moves a hand point, m; bounds the surface searches."""
+
+
+@wp.func
+def surface_distance_within(mesh: wp.uint64, x: wp.vec3, max_dist: float):
+    """Return (hit, signed distance, closest point, gradient) of x to a closed mesh.
+
+    Only surface points within `max_dist` are searched (far cheaper BVH traversal); on a
+    miss, the distance returned is `max_dist` (a lower bound) and the rest is zero.
+    """
+    q = wp.mesh_query_point_sign_normal(mesh, x, max_dist)
+    if not q.result:
+        return False, max_dist, x, wp.vec3(0.0)
+    p = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
+    delta = x - p
+    dist = wp.length(delta)
+    grad = wp.mesh_eval_face_normal(mesh, q.face)
+    if dist > 1.0e-7:
+        grad = delta / dist * q.sign
+    return True, dist * q.sign, p, grad
+
+
+@wp.func
+def surface_distance_near(mesh: wp.uint64, x: wp.vec3, max_dist: float):
+    """Return (signed distance, closest point, gradient), searching within `max_dist` first.
+
+    Exact whenever the surface is within `max_dist` (a point's last distance plus `FAR`);
+    falls back to an unbounded search otherwise.
+    """
+    hit, d, p, g = surface_distance_within(mesh, x, max_dist)
+    if not hit:
+        d, p, g = surface_distance(mesh, x)
+    return d, p, g
+
 
 @wp.func
 def surface_distance(mesh: wp.uint64, x: wp.vec3):
     """Return (signed distance, closest point, distance gradient) of x to a closed mesh."""
-    q = wp.mesh_query_point(mesh, x, _MAX_DIST)
+    q = wp.mesh_query_point_sign_normal(mesh, x, _MAX_DIST)
     p = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
     delta = x - p
     dist = wp.length(delta)
@@ -46,6 +81,7 @@ def _probe(
     mesh_in: wp.array(dtype=wp.uint64),
     point_in: wp.array2d(dtype=wp.vec3),
     h: float,
+    smooth: int,
     # Out:
     dist_out: wp.array2d(dtype=float),
     closest_out: wp.array2d(dtype=wp.vec3),
@@ -56,18 +92,21 @@ def _probe(
     graspid, pointid = wp.tid()
     mesh = mesh_in[graspid]
     x = point_in[graspid, pointid]
-    d, p, g = surface_distance(mesh, x)
+    # dist_out holds the last distance of this point: the surface is within |last| + FAR
+    d, p, g = surface_distance_near(mesh, x, wp.abs(dist_out[graspid, pointid]) + FAR)
     dist_out[graspid, pointid] = d
     closest_out[graspid, pointid] = p
     grad_out[graspid, pointid] = g
     # smoothed gradient s = sum_k e_k (d(x + h e_k) - d(x - h e_k)) / 2h and ds/dx
+    # every probe lies within |d| + h of the surface (triangle inequality): bound the search
+    bound = wp.abs(d) + h + 1.0e-4
     s = wp.vec3(0.0)
     J = wp.mat33(0.0)
     for k in range(3):
         e = wp.vec3(0.0)
         e[k] = 1.0
-        dp, pp, gp = surface_distance(mesh, x + h * e)
-        dm, pm, gm = surface_distance(mesh, x - h * e)
+        hp, dp, pp, gp = surface_distance_within(mesh, x + h * e, bound)
+        hm, dm, pm, gm = surface_distance_within(mesh, x - h * e, bound)
         s[k] = (dp - dm) / (2.0 * h)
         row = (gp - gm) / (2.0 * h)
         for c in range(3):
@@ -91,6 +130,7 @@ def probe(
     grad: wp.array2d,
     normal: wp.array2d,
     normal_jac: wp.array2d,
+    smooth: bool = True,
 ) -> None:
     """Query every grasp's object at its hand points.
 
@@ -98,17 +138,20 @@ def probe(
         mesh_ids: (B,) uint64 object mesh of each grasp.
         points: (B, m) vec3 world points, m.
         h: probe spacing of the smoothed normal, m.
-        dist: (B, m) out, signed distance (negative inside), m.
+        dist: (B, m) in/out: the points' last signed distance (bounds the search; fill
+            with a large value when unknown), then their new one (negative inside), m.
         closest: (B, m) vec3 out, closest surface point, m.
         grad: (B, m) vec3 out, gradient of the signed distance (unit, outward).
         normal: (B, m) vec3 out, smoothed outward unit normal.
         normal_jac: (B, m) mat33 out, d normal / d point, 1/m.
+        smooth: probe the smoothed normal and its Jacobian; when False (the fine stages,
+            which need neither) the normal is the distance gradient and the Jacobian zero.
 
     """
     wp.launch(
         _probe,
         dim=points.shape,
-        inputs=[mesh_ids, points, h],
+        inputs=[mesh_ids, points, h, int(smooth)],
         outputs=[dist, closest, grad, normal, normal_jac],
         device=points.device,
     )

@@ -4,7 +4,9 @@
 `contact.probe`, (re-)solves the lower-level QPs when asked (`bodex`, `tdg`), evaluates
 the family's energy under a `wp.Tape`, and chains the normal's adjoint through the
 probe Jacobian, so the returned point gradient is dE/dc of the whole chain
-c -> (p, n(c)) -> E.
+c -> (p(c) = c - d(c) n(c), n(c)) -> E: the energy sees the surface point below each
+hand contact, so it moves contacts along the surface and leaves the distance to the
+distance energy.
 """
 
 from __future__ import annotations
@@ -29,15 +31,18 @@ logger = logging.getLogger(__name__)
 @wp.kernel
 def _prepare(
     # In:
-    pos_in: wp.array2d(dtype=wp.vec3),
+    point_in: wp.array2d(dtype=wp.vec3),
+    dist_in: wp.array2d(dtype=float),
     normal_in: wp.array2d(dtype=wp.vec3),
     # Out:
     pos_out: wp.array2d(dtype=wp.vec3),
     normal_out: wp.array2d(dtype=wp.vec3),
 ):
     graspid, contactid = wp.tid()
-    pos_out[graspid, contactid] = pos_in[graspid, contactid]
-    normal_out[graspid, contactid] = -normal_in[graspid, contactid]
+    n = normal_in[graspid, contactid]
+    # surface point below the hand point: p = c - d n (the closest point when n = grad d)
+    pos_out[graspid, contactid] = point_in[graspid, contactid] - dist_in[graspid, contactid] * n
+    normal_out[graspid, contactid] = -n
 
 
 @wp.kernel
@@ -45,16 +50,25 @@ def _chain(
     # In:
     pos_adj_in: wp.array2d(dtype=wp.vec3),
     normal_adj_in: wp.array2d(dtype=wp.vec3),
+    dist_in: wp.array2d(dtype=float),
+    grad_in: wp.array2d(dtype=wp.vec3),
+    normal_in: wp.array2d(dtype=wp.vec3),
     normal_jac_in: wp.array2d(dtype=wp.mat33),
     weight: float,
     # Out:
     point_grad_out: wp.array2d(dtype=wp.vec3),
 ):
     graspid, contactid = wp.tid()
-    # inward normal = -n(c): dE/dc = dE/dp - J_n^T dE/dn_in
+    # p = c - d(c) n(c), n_in = -n(c):
+    # dE/dc = dE/dp - grad d (n . dE/dp) - d J_n^T dE/dp - J_n^T dE/dn_in
+    ap = pos_adj_in[graspid, contactid]
+    n = normal_in[graspid, contactid]
+    JT = wp.transpose(normal_jac_in[graspid, contactid])
     g = (
-        pos_adj_in[graspid, contactid]
-        - wp.transpose(normal_jac_in[graspid, contactid]) * normal_adj_in[graspid, contactid]
+        ap
+        - wp.dot(n, ap) * grad_in[graspid, contactid]
+        - dist_in[graspid, contactid] * (JT * ap)
+        - JT * normal_adj_in[graspid, contactid]
     )
     point_grad_out[graspid, contactid] = point_grad_out[graspid, contactid] + weight * g
 
@@ -122,29 +136,36 @@ class ForceClosure:
         self._ones = wp.ones(ngrasp, dtype=float, device=device)
         self._tape = wp.Tape()
 
-    def load(self, pos: wp.array2d, normal: wp.array2d) -> None:
-        """Copy contact points to `pos` and the inward normals (-normal) to `normal_in`.
+    def load(self, points: wp.array2d, dist: wp.array2d, normal: wp.array2d) -> None:
+        """Put the surface points c - d n below the hand points in `pos`, -normal in `normal_in`.
 
         Args:
-            pos: (B, m) vec3 contact points, m.
+            points: (B, m) vec3 hand contact points, m.
+            dist: (B, m) their signed distances, m.
             normal: (B, m) vec3 outward object normals.
 
         """
         wp.launch(
             _prepare,
-            dim=pos.shape,
-            inputs=[pos, normal],
+            dim=points.shape,
+            inputs=[points, dist, normal],
             outputs=[self.pos, self.normal_in],
             device=self.device,
         )
 
     def solve(
-        self, pos: wp.array2d, normal: wp.array2d, centre: wp.array, length: wp.array
+        self,
+        points: wp.array2d,
+        dist: wp.array2d,
+        normal: wp.array2d,
+        centre: wp.array,
+        length: wp.array,
     ) -> None:
         """Re-solve the QPs (warm-started) at these contacts; no-op for `dfc`.
 
         Args:
-            pos: (B, m) vec3 contact points, m.
+            points: (B, m) vec3 hand contact points, m.
+            dist: (B, m) their signed distances, m.
             normal: (B, m) vec3 outward object normals there.
             centre: (B,) vec3 object gravity centres, m.
             length: (B,) torque normalisation, m.
@@ -152,13 +173,15 @@ class ForceClosure:
         """
         if self.qp is None:
             return
-        self.load(pos, normal)
+        self.load(points, dist, normal)
         grasp_matrix(self.pos, self.normal_in, centre, length, self.G)
         self.qp.solve(self.G, eps=self.options.qp_eps, max_iter=self.options.qp_max_iter)
 
     def evaluate(
         self,
-        pos: wp.array2d,
+        points: wp.array2d,
+        dist: wp.array2d,
+        grad: wp.array2d,
         normal: wp.array2d,
         normal_jac: wp.array2d,
         centre: wp.array,
@@ -169,8 +192,10 @@ class ForceClosure:
         """Evaluate the energy with the current QP forces and add weight * dE/dc to `point_grad`.
 
         Args:
-            pos: (B, m) vec3 contact points, m.
-            normal: (B, m) vec3 smoothed outward object normals (`contact.probe`).
+            points: (B, m) vec3 hand contact points, m.
+            dist: (B, m) their signed distances (`contact.probe`), m.
+            grad: (B, m) vec3 the distances' gradients.
+            normal: (B, m) vec3 smoothed outward object normals.
             normal_jac: (B, m) mat33 d normal / d point.
             centre: (B,) vec3 object gravity centres, m.
             length: (B,) torque normalisation, m.
@@ -178,7 +203,7 @@ class ForceClosure:
             point_grad: (B, m) vec3 accumulated gradient.
 
         """
-        self.load(pos, normal)
+        self.load(points, dist, normal)
         self.energy.zero_()
         tape = self._tape
         with tape:
@@ -191,8 +216,8 @@ class ForceClosure:
         tape.backward(grads={self.energy: self._ones})
         wp.launch(
             _chain,
-            dim=pos.shape,
-            inputs=[self.pos.grad, self.normal_in.grad, normal_jac, weight],
+            dim=points.shape,
+            inputs=[self.pos.grad, self.normal_in.grad, dist, grad, normal, normal_jac, weight],
             outputs=[point_grad],
             device=self.device,
         )

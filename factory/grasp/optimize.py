@@ -131,6 +131,13 @@ class HandTopology:
     contact_sphere_radius: np.ndarray
 
 
+def _rest_points(kin: HandKinematics, qpos: np.ndarray, body: np.ndarray, local: np.ndarray):
+    """Return (npoint, 3) world positions of link points at one host pose."""
+    q = wp.array(np.asarray(qpos, np.float32)[None], dtype=float, device=kin.device)
+    xpos, xquat = kin.forward(q)
+    return kin.transform_points(xpos, xquat, body, local).numpy()[0].astype(np.float64)
+
+
 def hand_topology(
     model: HandModel,
     kin: HandKinematics,
@@ -180,7 +187,7 @@ def hand_topology(
         dof_group[7 + j] = 2 + f if f >= 0 else ngroup
     if np.any(dof_group == ngroup):
         ngroup += 1
-    rest = kin.points_numpy(model.init_qpos, model.sphere_bodyid, model.sphere_pos)[0]
+    rest = _rest_points(kin, model.init_qpos, model.sphere_bodyid, model.sphere_pos)
     pairs = collision_pairs(model.sphere_bodyid, model.body_parentid, rest, model.sphere_radius)
     adr, num, pos, rad = [], [], [], []
     for b in contact_bodyid:
@@ -276,6 +283,7 @@ class GraspOptimizer:
         self.centres = wp.zeros((B, ns), dtype=wp.vec3, device=d, requires_grad=True)
         self._contact_grad = wp.zeros((B, m), dtype=wp.vec3, device=d)
         self._centre_grad = wp.zeros((B, ns), dtype=wp.vec3, device=d)
+        self._sphere_dist = wp.zeros((B, ns), dtype=float, device=d)
         self.dist = wp.zeros((B, m), dtype=float, device=d)
         self.closest = wp.zeros((B, m), dtype=wp.vec3, device=d)
         self._dgrad = wp.zeros((B, m), dtype=wp.vec3, device=d)
@@ -302,7 +310,7 @@ class GraspOptimizer:
 
     # -- one iteration ---------------------------------------------------------------------
 
-    def _pose(self, local: wp.array2d) -> wp.Tape:
+    def _pose(self, local: wp.array2d, smooth: bool = True) -> wp.Tape:
         tape = self._tape
         with tape:
             self.kin.forward(self.qpos, self.xpos, self.xquat)
@@ -321,6 +329,7 @@ class GraspOptimizer:
             self._dgrad,
             self.normal,
             self._normal_jac,
+            smooth,
         )
         return tape
 
@@ -336,6 +345,7 @@ class GraspOptimizer:
             self.centres,
             o.pen_margin,
             o.w_pen,
+            self._sphere_dist,
             self.e_pen,
             self.pen_depth,
             self._centre_grad,
@@ -353,16 +363,18 @@ class GraspOptimizer:
 
     def _iterate(self, it: int, stage: int, alpha: float, local: wp.array2d) -> None:
         o = self.options
-        tape = self._pose(local)
+        tape = self._pose(local, smooth=stage == 0)
         self._contact_grad.zero_()
         self._centre_grad.zero_()
         self.e_dist.zero_()
         self.e_regu.zero_()
         if stage == 0:
             if it % o.qp_interval == 0:
-                self.fc.solve(self.contacts, self.normal, self._centre, self._length)
+                self.fc.solve(self.contacts, self.dist, self.normal, self._centre, self._length)
             self.fc.evaluate(
                 self.contacts,
+                self.dist,
+                self._dgrad,
                 self.normal,
                 self._normal_jac,
                 self._centre,
@@ -444,6 +456,8 @@ class GraspOptimizer:
         self._centre.assign(wp.array(objects.centre.astype(np.float32), dtype=wp.vec3, device=d))
         self._length.assign(wp.array(objects.length.astype(np.float32), dtype=float, device=d))
         self._velocity.zero_()
+        self._sphere_dist.fill_(-1.0)
+        self.dist.fill_(10.0)
         if self.fc.qp is not None:
             self.fc.qp.reset()
         wp.copy(self._fine_local, self._pad)
@@ -485,10 +499,9 @@ class GraspOptimizer:
         self._collisions()
         # the BODex QP at the grasp, for the reported forces and energy
         qp, fc = self.report_qp, self.fc
-        fc.load(self.contacts, self.normal)
+        fc.load(self.contacts, self.dist, self.normal)
         grasp_matrix(fc.pos, fc.normal_in, self._centre, self._length, self._G)
-        qp.reset()
-        qp.solve(self._G, eps=o.qp_eps * 0.1, max_iter=max(o.qp_max_iter, 1000))
+        qp.solve(self._G, eps=0.1 * o.qp_eps, max_iter=10 * o.qp_max_iter)
         self._qp_value.zero_()
         qp_energy(
             fc.pos,
@@ -500,10 +513,12 @@ class GraspOptimizer:
             self._qp_value,
         )
         if o.energy == Energy.TDG:
-            fc.solve(self.contacts, self.normal, self._centre, self._length)
+            fc.solve(self.contacts, self.dist, self.normal, self._centre, self._length)
         self._contact_grad.zero_()
         fc.evaluate(
             self.contacts,
+            self.dist,
+            self._dgrad,
             self.normal,
             self._normal_jac,
             self._centre,
@@ -524,7 +539,7 @@ class GraspOptimizer:
                 o.squeeze_gain,
             )
         dist = self.dist.numpy()
-        x = qp.x.numpy().reshape(B, NWRENCH, -1)[:, :, : 3 * m].reshape(B, NWRENCH, m, 3)
+        x = qp.x.numpy().T.reshape(B, NWRENCH, -1)[:, :, : 3 * m].reshape(B, NWRENCH, m, 3)
         energy = {
             "fc": self.fc.energy.numpy().astype(np.float64),
             "qp": self._qp_value.numpy().astype(np.float64),

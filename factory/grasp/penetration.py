@@ -4,6 +4,11 @@ Depth of a sphere (centre s, radius r) in the object: delta = r - d(s), d the si
 distance; of a sphere pair: delta = r_a + r_b - ||s_a - s_b||. Both costs use cuRobo's
 activation (reference §8.5): with x = delta + eta, phi = 0 for x <= 0, x^2 / (2 eta) for
 0 < x <= eta, x - eta / 2 beyond (eta = 0 gives the hinge max(delta, 0)).
+
+Hand-object queries are bounded (`contact.FAR`): a sphere whose last distance was more
+than r + eta + FAR outside only searches the surface within r + eta + FAR (one optimiser
+step moves no point by FAR, so a miss still means "outside and inactive"); the others
+search within |last distance| + FAR. Bounded BVH searches are most of the speed.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ import logging
 import numpy as np
 import warp as wp
 
-from factory.grasp.contact import surface_distance
+from factory.grasp.contact import FAR, surface_distance_near, surface_distance_within
 
 wp.set_module_options({"enable_backward": False})
 
@@ -41,12 +46,20 @@ def _object_penetration(
     eta: float,
     weight: float,
     # Out:
+    last_dist_out: wp.array2d(dtype=float),
     energy_out: wp.array(dtype=float),
     depth_out: wp.array(dtype=float),
     centre_grad_out: wp.array2d(dtype=wp.vec3),
 ):
     graspid, sphereid = wp.tid()
-    d, p, g = surface_distance(mesh_in[graspid], centre_in[graspid, sphereid])
+    x = centre_in[graspid, sphereid]
+    bound = sphere_radius[sphereid] + eta + FAR
+    last = last_dist_out[graspid, sphereid]
+    if last > bound:
+        hit, d, p, g = surface_distance_within(mesh_in[graspid], x, bound)
+    else:
+        d, p, g = surface_distance_near(mesh_in[graspid], x, wp.abs(last) + FAR)
+    last_dist_out[graspid, sphereid] = d
     delta = sphere_radius[sphereid] - d
     phi, dphi = activation(delta, eta)
     wp.atomic_add(energy_out, graspid, phi)
@@ -60,6 +73,7 @@ def object_penetration(
     centres: wp.array2d,
     eta: float,
     weight: float,
+    last_dist: wp.array2d,
     energy: wp.array,
     depth: wp.array,
     centre_grad: wp.array2d,
@@ -72,6 +86,8 @@ def object_penetration(
         centres: (B, ns) vec3 world sphere centres, m.
         eta: activation distance, m.
         weight: weight of the gradient.
+        last_dist: (B, ns) in/out signed distance of each sphere centre at the last call
+            (a lower bound when far); fill with -1 to force unbounded queries.
         energy: (B,) accumulated unweighted cost, m.
         depth: (B,) running max of sphere depth (fill with a large negative first), m.
         centre_grad: (B, ns) vec3 accumulated weighted gradient.
@@ -81,7 +97,7 @@ def object_penetration(
         _object_penetration,
         dim=centres.shape,
         inputs=[sphere_radius, mesh_ids, centres, eta, weight],
-        outputs=[energy, depth, centre_grad],
+        outputs=[last_dist, energy, depth, centre_grad],
         device=centres.device,
     )
 

@@ -4,7 +4,7 @@ Each problem is min_x 1/2 x^T P x  s.t.  l <= C x <= u with P = 2 (A^T A + diag(
 A = [G, -t_j] (6 x nvar), the pose-independent rows C of `wrench.build_layout`. The
 iteration is OSQP's ADMM (as ReLU-QP, reference §8.4): factor P + sigma I + rho C^T C
 once per rho (a small in-thread Cholesky), then x, z, y updates with over-relaxation;
-every `check_every` iterations the residuals are checked (per thread, so converged
+every `check_every` iterations (10; ReLU-QP uses 25) the residuals are checked (per thread, so converged
 problems stop without any host sync) and rho is adapted. Iterates persist between calls
 (warm start), which is what makes the re-solve every few optimiser steps cheap.
 """
@@ -28,34 +28,34 @@ _INF = 1.0e20
 
 @wp.func
 def _cholesky(K: wp.array3d(dtype=float), pid: int, n: int):
-    # in-place lower Cholesky of K[pid] (n x n, symmetric positive definite)
+    # in-place lower Cholesky of K[:, :, pid] (n x n, symmetric positive definite)
     for j in range(n):
-        s = K[pid, j, j]
+        s = K[j, j, pid]
         for k in range(j):
-            s -= K[pid, j, k] * K[pid, j, k]
+            s -= K[j, k, pid] * K[j, k, pid]
         djj = wp.sqrt(wp.max(s, 1.0e-12))
-        K[pid, j, j] = djj
+        K[j, j, pid] = djj
         for i in range(j + 1, n):
-            t = K[pid, i, j]
+            t = K[i, j, pid]
             for k in range(j):
-                t -= K[pid, i, k] * K[pid, j, k]
-            K[pid, i, j] = t / djj
+                t -= K[i, k, pid] * K[j, k, pid]
+            K[i, j, pid] = t / djj
 
 
 @wp.func
 def _chol_solve(K: wp.array3d(dtype=float), pid: int, n: int, b: wp.array2d(dtype=float)):
-    # solve L L^T v = b in place (b[pid])
+    # solve L L^T v = b in place (b[:, pid])
     for i in range(n):
-        s = b[pid, i]
+        s = b[i, pid]
         for k in range(i):
-            s -= K[pid, i, k] * b[pid, k]
-        b[pid, i] = s / K[pid, i, i]
+            s -= K[i, k, pid] * b[k, pid]
+        b[i, pid] = s / K[i, i, pid]
     for ii in range(n):
         i = n - 1 - ii
-        s = b[pid, i]
+        s = b[i, pid]
         for k in range(i + 1, n):
-            s -= K[pid, k, i] * b[pid, k]
-        b[pid, i] = s / K[pid, i, i]
+            s -= K[k, i, pid] * b[k, pid]
+        b[i, pid] = s / K[i, i, pid]
 
 
 @wp.func
@@ -70,10 +70,10 @@ def _factor(
 ):
     for i in range(n):
         for j in range(i + 1):
-            v = P[pid, i, j] + rho * CtC[i, j]
+            v = P[i, j, pid] + rho * CtC[i, j]
             if i == j:
                 v += sigma
-            K[pid, i, j] = v
+            K[i, j, pid] = v
     _cholesky(K, pid, n)
 
 
@@ -130,8 +130,8 @@ def _admm(
                 s += ai * aj
             if i == j:
                 s += reg_in[i]
-            P_out[pid, i, j] = 2.0 * s
-            P_out[pid, j, i] = 2.0 * s
+            P_out[i, j, pid] = 2.0 * s
+            P_out[j, i, pid] = 2.0 * s
 
     rho = rho_out[pid]
     _factor(P_out, CtC_in, sigma, rho, K_out, pid, nvar)
@@ -141,24 +141,24 @@ def _admm(
     while it < max_iter and done == 0:
         # x~ = (P + sigma I + rho C^T C)^-1 (sigma x + C^T (rho z - y))
         for i in range(nvar):
-            s = sigma * x_out[pid, i]
+            s = sigma * x_out[i, pid]
             for k in range(col_adr_in[i], col_adr_in[i + 1]):
                 r = col_row_in[k]
-                s += col_val_in[k] * (rho * z_out[pid, r] - y_out[pid, r])
-            xt_out[pid, i] = s
+                s += col_val_in[k] * (rho * z_out[r, pid] - y_out[r, pid])
+            xt_out[i, pid] = s
         _chol_solve(K_out, pid, nvar, xt_out)
         for r in range(ncon):
             s = float(0.0)  # noqa: UP018 (dynamic Warp variable)
             for k in range(row_adr_in[r], row_adr_in[r + 1]):
-                s += row_val_in[k] * xt_out[pid, row_col_in[k]]
-            zt_out[pid, r] = s
+                s += row_val_in[k] * xt_out[row_col_in[k], pid]
+            zt_out[r, pid] = s
         for i in range(nvar):
-            x_out[pid, i] = alpha * xt_out[pid, i] + (1.0 - alpha) * x_out[pid, i]
+            x_out[i, pid] = alpha * xt_out[i, pid] + (1.0 - alpha) * x_out[i, pid]
         for r in range(ncon):
-            zr = alpha * zt_out[pid, r] + (1.0 - alpha) * z_out[pid, r]
-            zn = wp.clamp(zr + y_out[pid, r] / rho, lower_in[r], upper_in[r])
-            y_out[pid, r] = y_out[pid, r] + rho * (zr - zn)
-            z_out[pid, r] = zn
+            zr = alpha * zt_out[r, pid] + (1.0 - alpha) * z_out[r, pid]
+            zn = wp.clamp(zr + y_out[r, pid] / rho, lower_in[r], upper_in[r])
+            y_out[r, pid] = y_out[r, pid] + rho * (zr - zn)
+            z_out[r, pid] = zn
         it += 1
 
         if it % check_every == 0 or it == max_iter:
@@ -169,20 +169,20 @@ def _admm(
             for r in range(ncon):
                 s = float(0.0)  # noqa: UP018 (dynamic Warp variable)
                 for k in range(row_adr_in[r], row_adr_in[r + 1]):
-                    s += row_val_in[k] * x_out[pid, row_col_in[k]]
-                r_p = wp.max(r_p, wp.abs(s - z_out[pid, r]))
+                    s += row_val_in[k] * x_out[row_col_in[k], pid]
+                r_p = wp.max(r_p, wp.abs(s - z_out[r, pid]))
                 n_cx = wp.max(n_cx, wp.abs(s))
-                n_z = wp.max(n_z, wp.abs(z_out[pid, r]))
+                n_z = wp.max(n_z, wp.abs(z_out[r, pid]))
             r_d = float(0.0)  # noqa: UP018 (dynamic Warp variable)
             n_px = float(0.0)  # noqa: UP018 (dynamic Warp variable)
             n_cy = float(0.0)  # noqa: UP018 (dynamic Warp variable)
             for i in range(nvar):
                 px = float(0.0)  # noqa: UP018 (dynamic Warp variable)
                 for j in range(nvar):
-                    px += P_out[pid, i, j] * x_out[pid, j]
+                    px += P_out[i, j, pid] * x_out[j, pid]
                 cy = float(0.0)  # noqa: UP018 (dynamic Warp variable)
                 for k in range(col_adr_in[i], col_adr_in[i + 1]):
-                    cy += col_val_in[k] * y_out[pid, col_row_in[k]]
+                    cy += col_val_in[k] * y_out[col_row_in[k], pid]
                 r_d = wp.max(r_d, wp.abs(px + cy))
                 n_px = wp.max(n_px, wp.abs(px))
                 n_cy = wp.max(n_cy, wp.abs(cy))
@@ -202,9 +202,9 @@ def _admm(
     # value = ||A x||^2 (the energy f^T Q f without the solve's regulariser)
     v = float(0.0)  # noqa: UP018 (dynamic Warp variable)
     for r in range(6):
-        s = -target_in[wrenchid, r] * x_out[pid, nf]
+        s = -target_in[wrenchid, r] * x_out[nf, pid]
         for i in range(nf):
-            s += G_in[graspid, r, i] * x_out[pid, i]
+            s += G_in[graspid, r, i] * x_out[i, pid]
         v += s * s
     value_out[pid] = v
 
@@ -214,7 +214,7 @@ class BatchedQP:
 
     Attributes:
         layout: the constraint rows shared by all problems.
-        x: (B*6, nvar) primal iterate; row 6b + j is grasp b, target wrench j.
+        x: (nvar, B*6) primal iterate [f_1 .. f_m, k]; column 6b + j is grasp b, wrench j.
         value: (B*6,) objective ||A x||^2 of the last solve.
         iters: (B*6,) ADMM iterations the last solve used.
 
@@ -229,7 +229,7 @@ class BatchedQP:
         rho0: float = 0.1,
         sigma: float = 1e-6,
         alpha: float = 1.6,
-        check_every: int = 25,
+        check_every: int = 10,
     ):
         self.layout = layout
         self.ngrasp = ngrasp
@@ -258,14 +258,15 @@ class BatchedQP:
         self._upper = wp.array(np.minimum(layout.u, _INF), dtype=float, device=device)
         self._reg = wp.array(layout.reg, dtype=float, device=device)
         self._target = wp.array(target_wrenches(), dtype=float, device=device)
-        self.x = wp.zeros((nprob, nvar), dtype=float, device=device)
-        self._z = wp.zeros((nprob, ncon), dtype=float, device=device)
-        self._y = wp.zeros((nprob, ncon), dtype=float, device=device)
+        # problem index last: neighbouring GPU threads touch neighbouring words
+        self.x = wp.zeros((nvar, nprob), dtype=float, device=device)
+        self._z = wp.zeros((ncon, nprob), dtype=float, device=device)
+        self._y = wp.zeros((ncon, nprob), dtype=float, device=device)
         self._rho = wp.full(nprob, rho0, dtype=float, device=device)
-        self._P = wp.zeros((nprob, nvar, nvar), dtype=float, device=device)
-        self._K = wp.zeros((nprob, nvar, nvar), dtype=float, device=device)
-        self._xt = wp.zeros((nprob, nvar), dtype=float, device=device)
-        self._zt = wp.zeros((nprob, ncon), dtype=float, device=device)
+        self._P = wp.zeros((nvar, nvar, nprob), dtype=float, device=device)
+        self._K = wp.zeros((nvar, nvar, nprob), dtype=float, device=device)
+        self._xt = wp.zeros((nvar, nprob), dtype=float, device=device)
+        self._zt = wp.zeros((ncon, nprob), dtype=float, device=device)
         self.value = wp.zeros(nprob, dtype=float, device=device)
         self.iters = wp.zeros(nprob, dtype=int, device=device)
 

@@ -46,7 +46,7 @@ def _contact_force(
     graspid, contactid = wp.tid()
     f = float(0.0)  # noqa: UP018 (dynamic Warp variable)
     for j in range(6):
-        f += force_in[graspid * 6 + j, 3 * contactid]
+        f += force_in[3 * contactid, graspid * 6 + j]
     # the finger pushes along the inward normal (-outward)
     force_out[graspid, contactid] = -(f / 6.0) * normal_in[graspid, contactid]
 
@@ -68,7 +68,7 @@ def squeeze_wrench(
         contact_body: (B, m) link of each contact.
         contact_local: (B, m) vec3 contact points in their link frame, m.
         normal: (B, m) vec3 outward object normals at the contacts.
-        force: (B*6, 3m + 1) QP solutions at the grasp.
+        force: (3m + 1, B*6) QP solutions at the grasp (`BatchedQP.x`).
         gain: joint displacement per unit of J^T F, rad per (N m).
 
     """

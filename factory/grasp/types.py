@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -52,13 +53,15 @@ class SynthesisOptions:
         dist_grasp: grasp fine-stage target distance, m.
         fine_interval: iterations between refreshes of the fine contact points.
         w_energy: weight of the force-closure energy.
-        w_dist: weight of the contact-distance energy.
-        w_regu: weight of the fine stage's signed-distance regulariser.
+        w_dist: weight of the contact-distance energy (coarse) and of the pull to the coarse
+            targets (fine); BODex 1000, tuned here with `w_regu` for sphere contacts.
+        w_regu: weight of the fine stage's signed-distance term (BODex 10 with GJK on link
+            meshes; 1000 here, where fine contacts lie on the links' collision spheres).
         w_pen: weight of hand-object penetration.
         w_spen: weight of self-penetration.
-        w_joint: weight of the joint-limit energy.
-        pen_margin: hand-object activation distance of the penetration energy, m.
-        spen_margin: self-collision activation distance, m.
+        pen_margin: hand-object activation distance of the penetration energy, m (cuRobo's
+            0.01 would hold sphere contacts 1 cm off the surface).
+        spen_margin: self-collision activation distance, m (BODex 0.002).
         step_trans: root translation step, m (base 0.01 x line search 0.1).
         step_rot: root quaternion step (base 0.1 x line search 0.1).
         step_joint: joint step, rad (base 0.1 x line search 0.1).
@@ -73,8 +76,8 @@ class SynthesisOptions:
 
     """
 
-    energy: Energy = Energy.BODEX
-    squeeze: Squeeze = Squeeze.EXTRAPOLATE
+    energy: Literal["bodex", "dfc", "tdg"] = "bodex"
+    squeeze: Literal["extrapolate", "wrench"] = "extrapolate"
     n_seeds: int = 20
     mu: float = 0.1
     f_min: float = 0.01
@@ -92,13 +95,12 @@ class SynthesisOptions:
     dist_grasp: float = 0.0
     fine_interval: int = 5
     w_energy: float = 100.0
-    w_dist: float = 1000.0
-    w_regu: float = 10.0
+    w_dist: float = 100.0
+    w_regu: float = 1000.0
     w_pen: float = 100.0
     w_spen: float = 100.0
-    w_joint: float = 100.0
-    pen_margin: float = 0.002
-    spen_margin: float = 0.002
+    pen_margin: float = 0.0005
+    spen_margin: float = 0.0005
     step_trans: float = 0.001
     step_rot: float = 0.01
     step_joint: float = 0.01
@@ -109,35 +111,34 @@ class SynthesisOptions:
     jitter_dist: float = 0.03
     jitter_roll_deg: float = 180.0
     jitter_tilt_deg: float = 15.0
-    squeeze_gain: float = 0.5
+    squeeze_gain: float = 3.0
 
     def __post_init__(self):
+        # messages name the field so the spec loader points at its line (no "key:" prefix)
         for name, kind in (("energy", Energy), ("squeeze", Squeeze)):
             value = getattr(self, name)
             if value not in {str(k) for k in kind}:
                 choices = ", ".join(str(k) for k in kind)
-                raise ValueError(f"{name}: got {value!r} (expected one of {choices})")
-            object.__setattr__(self, name, kind(value))
+                raise ValueError(f"got {value!r} (expected {name} one of {choices})")
         for name in ("n_seeds", "qp_interval", "qp_max_iter", "fine_interval", "decay_every"):
             if not getattr(self, name) >= 1:
-                raise ValueError(f"{name}: got {getattr(self, name)!r} (expected int >= 1)")
+                raise ValueError(f"got {getattr(self, name)!r} (expected {name} >= 1)")
         for name in ("n_coarse", "n_pregrasp", "n_grasp"):
             if not getattr(self, name) >= 0:
-                raise ValueError(f"{name}: got {getattr(self, name)!r} (expected int >= 0)")
+                raise ValueError(f"got {getattr(self, name)!r} (expected {name} >= 0)")
         if not self.mu >= 0.0:
-            raise ValueError(f"mu: got {self.mu!r} (expected >= 0)")
+            raise ValueError(f"got {self.mu!r} (expected mu >= 0)")
         if not 0.0 <= self.f_min <= self.f_max:
             raise ValueError(
-                f"f_min: got {self.f_min!r} with f_max {self.f_max!r} "
-                "(expected 0 <= f_min <= f_max)"
+                f"got f_min {self.f_min!r} and f_max {self.f_max!r} (expected 0 <= f_min <= f_max)"
             )
         if self.dist_grasp > self.dist_pregrasp:
             raise ValueError(
-                f"dist_grasp: got {self.dist_grasp!r} with dist_pregrasp {self.dist_pregrasp!r} "
-                "(expected the grasp no farther from the object than the pre-grasp)"
+                f"got dist_grasp {self.dist_grasp!r} and dist_pregrasp {self.dist_pregrasp!r} "
+                "(expected dist_grasp <= dist_pregrasp: the grasp closes in from the pre-grasp)"
             )
         if not 0.0 <= self.momentum < 1.0:
-            raise ValueError(f"momentum: got {self.momentum!r} (expected 0 <= momentum < 1)")
+            raise ValueError(f"got {self.momentum!r} (expected 0 <= momentum < 1)")
 
     @property
     def n_iters(self) -> int:

@@ -200,11 +200,15 @@ class HandKinematics:
             `(xpos, xquat)`: (B, nbody) `wp.vec3` world positions (m) and (B, nbody) `wp.quat`
             world orientations (xyzw). New arrays have `requires_grad` when `qpos` has it.
 
+        Pass outputs allocated with `requires_grad=True` to differentiate through them.
+
         Raises:
-            ValueError: `qpos` has the wrong shape.
+            ValueError: `qpos` has the wrong shape or dtype.
         """
         if qpos.ndim != 2 or qpos.shape[1] != self.nq:
             raise ValueError(f"qpos has shape {qpos.shape} (expected (B, {self.nq}))")
+        if qpos.dtype != wp.float32:
+            raise ValueError(f"qpos has dtype {qpos.dtype.__name__} (expected float32)")
         nworld = qpos.shape[0]
         grad = qpos.requires_grad
         if xpos_out is None:
@@ -309,13 +313,3 @@ class HandKinematics:
         pos = xpos.numpy().astype(np.float64)
         quat = xyzw_to_wxyz(xquat.numpy().astype(np.float64))
         return (pos[0], quat[0]) if single else (pos, quat)
-
-    def points_numpy(
-        self, qpos: np.ndarray, body_ids: np.ndarray, local_pts: np.ndarray
-    ) -> np.ndarray:
-        """Return (B, m, 3) world positions of link-local points for host poses (B, nq)."""
-        q = wp.array(
-            np.atleast_2d(np.asarray(qpos, dtype=np.float32)), dtype=float, device=self.device
-        )
-        xpos, xquat = self.forward(q)
-        return self.transform_points(xpos, xquat, body_ids, local_pts).numpy().astype(np.float64)

@@ -78,7 +78,11 @@ def _geoms(m: mujoco.MjModel) -> dict[str, object]:
 
 
 def _root_from_palm(
-    m: mujoco.MjModel, init: np.ndarray, bodyid: int, pos: np.ndarray, approach: np.ndarray,
+    m: mujoco.MjModel,
+    init: np.ndarray,
+    bodyid: int,
+    pos: np.ndarray,
+    approach: np.ndarray,
     thumb: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return the root pose in the palm frame, with the hand at `init` (root at the origin)."""
@@ -156,7 +160,9 @@ def extract_model(m: mujoco.MjModel, spec: HandSpec) -> HandModel:
     palm_thumb = palm_thumb - palm_approach * (palm_thumb @ palm_approach)
     palm_thumb /= np.linalg.norm(palm_thumb)
     if spec.root_from_palm is None:
-        rfp_pos, rfp_quat = _root_from_palm(m, init, palm_bodyid, palm_pos, palm_approach, palm_thumb)
+        rfp_pos, rfp_quat = _root_from_palm(
+            m, init, palm_bodyid, palm_pos, palm_approach, palm_thumb
+        )
     else:
         rfp_pos = np.asarray(spec.root_from_palm.pos, dtype=np.float64)
         rfp_quat = np.asarray(spec.root_from_palm.quat, dtype=np.float64)
@@ -202,6 +208,12 @@ def extract_model(m: mujoco.MjModel, spec: HandSpec) -> HandModel:
         root_from_palm_pos=rfp_pos,
         root_from_palm_quat=rfp_quat,
         init_qpos=init,
+        ncoupling=len(spec.couplings),
+        coupling_jntid=np.array(
+            [[jnt_names.index(c.leader), jnt_names.index(c.follower)] for c in spec.couplings],
+            dtype=np.int32,
+        ).reshape(-1, 2),
+        coupling_ratio=np.array([c.ratio for c in spec.couplings], dtype=np.float64),
     )
     logger.debug("extracted %s: %d bodies, %d joints", spec.name, nbody, njnt)
     return model

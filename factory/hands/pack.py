@@ -128,6 +128,23 @@ def _check_source(doc: Located, spec: HandSpec, source: mujoco.MjModel, mjcf: Pa
         names.check(("remove_geoms", i), body, bodies, "body")
     if names.errors:
         raise InputError(*names.errors)
+    for joint, value in spec.locked_joints.items():
+        # a non-zero value folds into the body frame only if no free joint of the body acts first
+        jntid = joints.index(joint)
+        bodyid = source.jnt_bodyid[jntid]
+        for earlier in range(source.body_jntadr[bodyid], jntid):
+            if value != 0.0 and joints[earlier] not in spec.locked_joints:
+                names.fail(
+                    ("locked_joints", joint),
+                    (
+                        f"joint {joint!r} follows the free joint {joints[earlier]!r} on body "
+                        f"{source.body(bodyid).name!r} (expected a value of 0, or lock "
+                        f"{joints[earlier]!r} too)"
+                    ),
+                )
+                break
+    if names.errors:
+        raise InputError(*names.errors)
 
 
 def _check_names(doc: Located, spec: HandSpec, m: mujoco.MjModel, mjcf: Path) -> None:
@@ -162,6 +179,9 @@ def _check_names(doc: Located, spec: HandSpec, m: mujoco.MjModel, mjcf: Path) ->
                 names.fail(
                     keys, f"got {value!r} (expected within the joint range [{low:g}, {high:g}])"
                 )
+    for i, coupling in enumerate(spec.couplings):
+        for j, joint in ((0, coupling.leader), (1, coupling.follower)):
+            names.check(("couplings", i, j), joint, joints, "joint")
     order = spec.export.joint_order
     for i, joint in enumerate(order):
         names.check(("export", "joint_order", i), joint, joints, "joint")
@@ -265,7 +285,8 @@ def load_hand(name_or_path: str | Path) -> HandPack:
         source = source_spec.compile()
     except (ValueError, mujoco.FatalError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(doc.error(("mjcf",), "mjcf", f"mujoco cannot load it ({message})"))
+        error = doc.error(("mjcf",), "mjcf", f"mujoco cannot load it ({message})")
+        raise InputError(error) from None
     _check_source(doc, spec, source, mjcf)
     m = floating_spec(mjcf, spec.root_body, spec.locked_joints, spec.remove_geoms).compile()
     bad = unsupported_joints(m)

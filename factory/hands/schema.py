@@ -18,6 +18,7 @@ from factory.hands.mjcf import GAIN_KEYS
 from factory.hands.types import (
     KEYPOINT_FINGERS,
     ContactPointSpec,
+    CouplingSpec,
     ExportSpec,
     FingerSpec,
     HandSpec,
@@ -44,6 +45,7 @@ OPTIONAL = (
     "tactile_patches",
     "collision_spheres",
     "init_qpos",
+    "couplings",
     "qp_pressure",
     "latent_pairs",
     "export",
@@ -195,7 +197,9 @@ def _mjcf(r: Reader, value: Any) -> MjcfSource | None:
     values = {}
     for field in fields:
         if field not in data:
-            r.fail(keys, f"missing key {field!r}")
+            r.fail(
+                (*keys, field), "missing key (expected {package, path} or {wheel, extract, path})"
+            )
             return None
         values[field] = r.string((*keys, field), data[field])
     if None in values.values():
@@ -273,7 +277,7 @@ def _keypoints(r: Reader, value: Any) -> dict[int, KeypointSpec]:
     data = r.mapping(keys, value, ("wrist", *KEYPOINT_FINGERS))
     out: dict[int, KeypointSpec] = {}
     if "wrist" not in data and data:
-        r.fail(keys, "missing key 'wrist' (expected [body, [x, y, z]])")
+        r.fail((*keys, "wrist"), "missing key (expected [body, [x, y, z]])")
     if "wrist" in data:
         wrist = r.attached((*keys, "wrist"), data["wrist"])
         if wrist is not None:
@@ -358,6 +362,24 @@ def _joint_values(r: Reader, key: str, value: Any) -> dict[str, float]:
     return out
 
 
+def _couplings(r: Reader, value: Any) -> tuple[CouplingSpec, ...]:
+    keys: KeyPath = ("couplings",)
+    out = []
+    for i, item in enumerate(r.sequence(keys, value)):
+        good = (
+            isinstance(item, list)
+            and len(item) == 3
+            and all(isinstance(n, str) and n for n in item[:2])
+        )
+        if not good:
+            r.fail((*keys, i), f"got {item!r} (expected [leader joint, follower joint, ratio])")
+            continue
+        ratio = r.number((*keys, i, 2), item[2])
+        if ratio is not None:
+            out.append(CouplingSpec(item[0], item[1], ratio))
+    return tuple(out)
+
+
 def _pressure(r: Reader, value: Any) -> tuple[PressureSpec, ...]:
     keys: KeyPath = ("qp_pressure",)
     out = []
@@ -423,9 +445,7 @@ def parse(doc: Located) -> HandSpec:
         raise InputError(*r.errors)
     for key in REQUIRED:
         if key not in data:
-            r.fail(
-                (), f"missing key {key!r} (expected the {SCHEMA} keys {expected_list(REQUIRED, 9)})"
-            )
+            r.fail((key,), f"missing key (expected the {SCHEMA} keys {expected_list(REQUIRED, 9)})")
     if r.errors:
         raise InputError(*r.errors)
     if data["schema"] != SCHEMA:
@@ -465,6 +485,7 @@ def parse(doc: Located) -> HandSpec:
         "tactile_patches": lambda: _tactile(r, _optional(data, "tactile_patches", {})),
         "collision_spheres": lambda: _spheres(r, _optional(data, "collision_spheres", {})),
         "init_qpos": lambda: _joint_values(r, "init_qpos", _optional(data, "init_qpos", {})),
+        "couplings": lambda: _couplings(r, _optional(data, "couplings", [])),
         "qp_pressure": lambda: _pressure(r, _optional(data, "qp_pressure", [])),
         "latent_pairs": lambda: _pairs(r, _optional(data, "latent_pairs", [])),
         "export": lambda: _export(r, _optional(data, "export", {})),

@@ -97,3 +97,8 @@ qp_pressure:               # BODex (bodex.md 8.3): all five tips >= 1.0; FF+MF+R
 latent_pairs: [[thumb, index], [thumb, middle], [thumb, ring], [index, middle], [middle, ring]]
 export:                    # the benchmark's Shadow root is this wrist frame (bodex.md 11.3), joints in MJCF order
   root_offset: {pos: [0, 0, 0], quat: [1, 0, 0, 0]}
+couplings:                 # Shadow's J1 follows J2 (one tendon drives both); BODex enforces it, the benchmark does not
+  - [rh_FFJ2, rh_FFJ1, 1.0]
+  - [rh_MFJ2, rh_MFJ1, 1.0]
+  - [rh_RFJ2, rh_RFJ1, 1.0]
+  - [rh_LFJ2, rh_LFJ1, 1.0]

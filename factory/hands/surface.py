@@ -130,13 +130,31 @@ def surface_normals(surface: LinkSurface, points: np.ndarray) -> tuple[np.ndarra
     return dist, normal
 
 
+def _face_areas(tri: np.ndarray) -> np.ndarray:
+    return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+
+
+def surface_area(surface: LinkSurface) -> float:
+    """Return the total triangle area of a link surface, m^2."""
+    return float(_face_areas(surface.triangles).sum())
+
+
 def sample_surface(surface: LinkSurface, count: int, rng: np.random.Generator) -> np.ndarray:
     """Return (count, 3) points sampled uniformly by area on a link surface."""
+    return sample_surface_normals(surface, count, rng)[0]
+
+
+def sample_surface_normals(
+    surface: LinkSurface, count: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return (count, 3) points sampled uniformly by area and their (count, 3) face normals."""
     tri = surface.triangles
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    area = _face_areas(tri)
     face = rng.choice(len(tri), size=count, p=area / area.sum())
     u, v = rng.random(count), rng.random(count)
     flip = u + v > 1.0
     u[flip], v[flip] = 1.0 - u[flip], 1.0 - v[flip]
     t = tri[face]
-    return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    points = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    normal = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    return points, normal / np.linalg.norm(normal, axis=1, keepdims=True)

@@ -175,6 +175,21 @@ class PressureSpec:
 
 
 @dataclass(frozen=True)
+class CouplingSpec:
+    """A joint that follows another: `follower = ratio * leader` (an underactuated linkage).
+
+    Attributes:
+        leader: the driving joint.
+        follower: the driven joint.
+        ratio: follower value per unit of leader value.
+    """
+
+    leader: str
+    follower: str
+    ratio: float
+
+
+@dataclass(frozen=True)
 class SphereSpec:
     """One collision sphere given in the YAML (overrides fitting for its body).
 
@@ -224,6 +239,8 @@ class HandSpec:
         tactile_patches: patches, one per listed finger.
         collision_spheres: YAML spheres (bodies listed here are not fitted).
         init_qpos: joint name -> initial value (joints not listed start at 0 clipped to range).
+        couplings: optional joint couplings a grasp optimiser may enforce (BODex ties Shadow's
+            J1 to J2; Dexonomy and the benchmark do not); qpos always keeps every joint.
         qp_pressure: QP pressure constraints.
         latent_pairs: fingertip pairs (finger names) for the cross-hand latent loss.
         export: DexGraspBench export settings.
@@ -244,6 +261,7 @@ class HandSpec:
     tactile_patches: tuple[TactilePatchSpec, ...]
     collision_spheres: tuple[SphereSpec, ...]
     init_qpos: dict[str, float]
+    couplings: tuple[CouplingSpec, ...]
     qp_pressure: tuple[PressureSpec, ...]
     latent_pairs: tuple[tuple[str, str], ...]
     export: ExportSpec
@@ -309,6 +327,9 @@ class HandModel:
         root_from_palm_quat: (4,) root orientation in the palm frame, wxyz. A palm pose `P`
             chosen by seeding gives the root pose `P * root_from_palm`.
         init_qpos: (nq,) initial pose: root at the origin, identity orientation.
+        ncoupling: number of joint couplings.
+        coupling_jntid: (ncoupling, 2) int32 `[leader, follower]` joint ids.
+        coupling_ratio: (ncoupling,) `follower = ratio * leader`.
     """
 
     nbody: int
@@ -360,6 +381,9 @@ class HandModel:
     root_from_palm_pos: np.ndarray
     root_from_palm_quat: np.ndarray
     init_qpos: np.ndarray
+    ncoupling: int
+    coupling_jntid: np.ndarray
+    coupling_ratio: np.ndarray
 
     def body_id(self, name: str) -> int:
         """Return the id of the body called `name` (KeyError if absent)."""

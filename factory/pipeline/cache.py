@@ -60,6 +60,7 @@ class Store:
 
     def __init__(self, root: Path):
         self.root = Path(root)
+        self._root = str(root)
 
     def shard_dir(self, stage_id: str, shard: str) -> Path:
         """Return where a committed shard lives."""
@@ -73,11 +74,13 @@ class Store:
 
     def manifest(self, stage_id: str, shard: str) -> dict | None:
         """Return a committed shard's manifest; None if absent; `{}` if unreadable."""
-        path = self.shard_dir(stage_id, shard) / MANIFEST
+        # Plain strings, not pathlib: planning reads thousands of these per run.
+        folder = os.path.join(self._root, stage_id, shard)
         try:
-            text = path.read_text()
+            with open(os.path.join(folder, MANIFEST)) as f:
+                text = f.read()
         except FileNotFoundError:
-            return {} if path.parent.is_dir() else None
+            return {} if os.path.isdir(folder) else None
         try:
             data = json.loads(text)
         except ValueError:
@@ -107,16 +110,16 @@ class Store:
         files = manifest.get("files")
         if not isinstance(files, dict) or "key" not in manifest:
             return "corrupted: manifest"
-        folder = self.shard_dir(stage_id, shard)
+        folder = os.path.join(self._root, stage_id, shard)
         for name, record in files.items():
-            path = folder / name
+            path = os.path.join(folder, name)
             try:
                 size = os.stat(path).st_size
             except FileNotFoundError:
                 return f"corrupted: file {name} missing"
             if size != record.get("size"):
                 return f"corrupted: file {name} size"
-            if verify and _sha256(path) != record.get("sha256"):
+            if verify and _sha256(Path(path)) != record.get("sha256"):
                 return f"corrupted: file {name} sha256"
         return None
 

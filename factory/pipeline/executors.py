@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import logging
-import multiprocessing
 import os
 import queue
 import socket
@@ -18,7 +17,6 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -194,6 +192,10 @@ class InlineExecutor:
     def __init__(self, progress: ProgressSink):
         self._progress = progress
 
+    def slots(self, cpus: float, gpus: float) -> int:
+        """Return how many tasks of this size run at once: one."""
+        return 1
+
     def submit(self, task: Task) -> cf.Future:
         """Run the task now; return a finished future."""
         future: cf.Future = cf.Future()
@@ -222,6 +224,11 @@ class PoolExecutor:
     """
 
     def __init__(self, jobs: int, progress: ProgressSink):
+        # Imported here: multiprocessing costs a cached run's start-up time for nothing.
+        import multiprocessing
+        from concurrent.futures.process import BrokenProcessPool
+
+        self._broken = BrokenProcessPool
         self.capacity = jobs
         self._context = multiprocessing.get_context("spawn")
         self._queue = self._context.Queue()
@@ -249,11 +256,15 @@ class PoolExecutor:
             initargs=(self._queue, logging.getLogger().getEffectiveLevel(), os.getpid()),
         )
 
+    def slots(self, cpus: float, gpus: float) -> int:
+        """Return how many tasks run at once: one per worker."""
+        return self.capacity
+
     def submit(self, task: Task) -> cf.Future:
         """Queue a task on the pool, replacing the pool if a worker died."""
         try:
             return self._pool.submit(run_task, task)
-        except BrokenProcessPool:
+        except self._broken:
             logger.warning("a worker process died; starting a new pool")
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = self._new_pool()
@@ -296,6 +307,23 @@ class RayExecutor:
             ray.init(**kwargs)
             self._started = True
         self._remote = ray.remote(max_retries=0)(run_task)
+
+    def slots(self, cpus: float, gpus: float) -> int:
+        """Return how many tasks needing `cpus` and `gpus` the cluster runs at once.
+
+        Raises:
+            FactoryError: the cluster has fewer GPUs than one task needs.
+        """
+        total = self._ray.cluster_resources()
+        fits = [total.get("CPU", 1.0) / cpus] if cpus > 0 else []
+        if gpus > 0:
+            if total.get("GPU", 0.0) < gpus:
+                raise FactoryError(
+                    f"--executor ray: a task needs {gpus:g} GPUs but the Ray cluster has"
+                    f" {total.get('GPU', 0.0):g} (expected resources.gpus <= cluster GPUs)"
+                )
+            fits.append(total["GPU"] / gpus)
+        return max(1, int(min(fits, default=1.0)))
 
     def submit(self, task: Task) -> cf.Future:
         """Send a task to Ray with the stage's cpus and gpus."""

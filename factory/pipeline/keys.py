@@ -18,10 +18,11 @@ The ingredients are stored in each shard's manifest, so `reasons` can say which 
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata
 import importlib.util
 import json
 import os
+import re
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -75,14 +76,32 @@ def code_sha256(module: str) -> str:
     return found
 
 
+def _normalise(name: str) -> str:
+    return re.sub(r"[-_.]+", "_", name).lower()
+
+
 def package_versions() -> dict[str, str | None]:
-    """Return the installed version of each result-relevant package (None if absent)."""
+    """Return the installed version of each result-relevant package (None if absent).
+
+    Read from the `*.dist-info` folder names on `sys.path`: importing the packages (or
+    even `importlib.metadata`) would cost a cached run most of its start-up time.
+    """
     if not _VERSIONS:
-        for name in RESULT_PACKAGES:
+        wanted = {_normalise(n): n for n in RESULT_PACKAGES}
+        for folder in sys.path:
             try:
-                _VERSIONS[name] = importlib.metadata.version(name)
-            except importlib.metadata.PackageNotFoundError:
-                _VERSIONS[name] = None
+                entries = os.listdir(folder or ".")
+            except OSError:
+                continue
+            for entry in entries:
+                if not entry.endswith(".dist-info"):
+                    continue
+                name, _, version = entry[: -len(".dist-info")].partition("-")
+                found = wanted.get(_normalise(name))
+                if found and found not in _VERSIONS:
+                    _VERSIONS[found] = version
+        for name in RESULT_PACKAGES:
+            _VERSIONS.setdefault(name, None)
     return dict(_VERSIONS)
 
 

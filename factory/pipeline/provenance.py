@@ -8,11 +8,13 @@ are carried forward until the shard is built, so `factory status` can show them.
 
 from __future__ import annotations
 
+import json
 import platform
 import socket
 import sys
 import time
 from collections.abc import Mapping
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from factory.pipeline import keys as _keys
@@ -21,10 +23,29 @@ from factory.pipeline.params import to_json
 
 if TYPE_CHECKING:
     from factory.pipeline.executors import Outcome
-    from factory.pipeline.runner import Plan, RunOptions
+    from factory.pipeline.runner import Plan, RunOptions, ShardStatus
 
 RUN_JSON = "run.json"
 SCHEMA = "run/v1"
+
+
+def _previous(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    return data.get("stages", {}) if isinstance(data, dict) else {}
+
+
+def _timing(previous: dict, stage_id: str, shard: ShardStatus, store: Store) -> dict:
+    """Return a cached shard's timing: from the last run.json if it knew the shard."""
+    try:
+        record = previous[stage_id]["shards"][shard.name]
+    except (KeyError, TypeError):
+        record = None
+    if isinstance(record, dict) and record.get("key") == shard.key and record.get("timing"):
+        return record["timing"]
+    return store.timing(stage_id, shard.name)
 
 
 def write(
@@ -49,6 +70,7 @@ def write(
     """
     spec = plan.spec
     store = Store(spec.outputs)
+    previous = _previous(spec.outputs / RUN_JSON)
     failures: dict[str, dict] = {}
     stages = {}
     for stage in plan.stages:
@@ -63,7 +85,7 @@ def write(
             elif label in skipped:
                 did, timing = "skipped", {}
             elif shard.state == "cached":
-                did, timing = "cached", store.timing(stage.id, shard.name)
+                did, timing = "cached", _timing(previous, stage.id, shard, store)
             else:
                 did, timing = shard.state, {}
                 if shard.state == "failed":

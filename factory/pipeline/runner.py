@@ -338,9 +338,10 @@ def plan(spec: PipelineSpec, selection: Selection = Selection()) -> Plan:
             for item in inputs:
                 readers.setdefault(item, []).append(label)
             # Relative paths are relative to the pipeline file; `run` gets them absolute.
-            shard = dataclasses.replace(
-                shard, files=tuple(spec.pipeline_dir / Path(p) for p in shard.files)
-            )
+            if shard.files:
+                shard = dataclasses.replace(
+                    shard, files=tuple(spec.pipeline_dir / Path(p) for p in shard.files)
+                )
             files = {}
             for path in shard.files:
                 try:
@@ -493,8 +494,12 @@ class _Run:
             label = f"{stage.id}[{shard.name}]"
             if any(i in self.failed or i in self.skipped for i in shard.inputs):
                 self.skipped.add(label)
+                continue
+            runnable.append(shard)
+            if shard.reasons[0].startswith("corrupted"):
+                logger.warning("%s: %s; recomputing it", label, shard.reasons[0])
             else:
-                runnable.append(shard)
+                logger.debug("%s: %s (%s)", label, shard.state, "; ".join(shard.reasons))
         counts = stage.counts()
         skipped = len(todo) - len(runnable)
         logger.info(
@@ -509,7 +514,8 @@ class _Run:
             return False
         by_name = {s.name: s for s in runnable}
         bar = live.bar = StageProgress(stage.id, len(runnable), sum(s.plan.items for s in runnable))
-        width = getattr(executor, "capacity", 1)
+        resources = stage.spec.resources
+        width = executor.slots(resources.cpus, resources.gpus)
         pending = _tasks(self.plan, stage, runnable, self.options, width)
         inflight: dict[cf.Future, Task] = {}
         stop = False

@@ -270,6 +270,14 @@ def _needs(entry: dict, i: int, label: str, errors: _Collector) -> tuple[str, ..
     if not isinstance(needs, list) or not all(isinstance(n, str) for n in needs):
         errors(("stages", i, "needs"), f"{label}.needs", f"got {needs!r} (expected list of ids)")
         return None
+    for j, up in enumerate(needs):
+        if up in needs[:j]:
+            errors(
+                ("stages", i, "needs", j),
+                f"{label}.needs[{j}]",
+                f"duplicate {up!r} (expected each upstream stage once)",
+            )
+            return None
     return tuple(needs)
 
 

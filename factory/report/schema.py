@@ -152,13 +152,13 @@ def violations(report: Any, schema: dict[str, Any] | None = None, path: str = ""
             return [f"{where}: got {type(report).__name__} (expected {' or '.join(kinds)})"]
     found = []
     if isinstance(report, dict):
-        for key in schema.get("required", ()):
-            if key not in report:
-                found.append(f"{where}.{key}: missing")
         for key, value in report.items():
             sub = schema.get("properties", {}).get(key, schema.get("additionalProperties"))
             if isinstance(sub, dict):
                 found += violations(value, sub, f"{where}.{key}")
+        for key in schema.get("required", ()):
+            if key not in report:
+                found.append(f"{where}.{key}: missing")
     elif isinstance(report, list) and "items" in schema:
         if "maxItems" in schema and len(report) > schema["maxItems"]:
             found.append(f"{where}: {len(report)} items (expected at most {schema['maxItems']})")

@@ -130,24 +130,59 @@ def simulate(
     obj = slice(qpos.start + scene.object_qposadr, qpos.start + scene.object_qposadr + 7)
     steps = check_steps(protocol)
     datas = [mujoco.MjData(m) for _ in range(nthread)]
-    alive = np.ones(ngrasp, dtype=bool)
     chunk = _CHUNK_PER_THREAD * nthread
-    for direction in range(NDIR):
-        rows_all = np.flatnonzero(alive)
-        for start in range(0, len(rows_all), chunk):
-            rows = rows_all[start : start + chunk]
+
+    def run(rows: np.ndarray, direction: int, nstep: int) -> tuple[np.ndarray, np.ndarray]:
+        """Roll out `nstep` steps of one direction; return the per-block displacements."""
+        nblock = int(np.sum(steps < nstep))
+        dpos = np.full((len(rows), protocol.hold_blocks), np.nan)
+        dang = np.full((len(rows), protocol.hold_blocks), np.nan)
+        for start in range(0, len(rows), chunk):
+            part = rows[start : start + chunk]
             state, _ = rollout.rollout(
                 m,
                 datas,
-                _initial_states(scene, schedule, rows),
-                _controls(scene, schedule, protocol, rows, direction, spec),
+                _initial_states(scene, schedule, part),
+                _controls(scene, schedule, protocol, part, direction, spec)[:, :nstep],
                 control_spec=spec,
-                nstep=protocol.nstep,
+                nstep=nstep,
                 persistent_pool=True,
             )
-            poses = state[:, steps, obj]  # (nrow, hold_blocks, 7)
-            dpos, dang = displacement(schedule.object_pose0, poses, protocol.angle_check)
+            poses = state[:, steps[:nblock], obj]  # (npart, nblock, 7)
+            p, a = displacement(schedule.object_pose0, poses, protocol.angle_check)
+            dpos[start : start + len(part), :nblock] = p
+            dang[start : start + len(part), :nblock] = a
+        return dpos, dang
+
+    # A probe rolls out only up to the first check; grasps that fail there are done, the
+    # others run the whole direction again from the reset (exact: every rollout starts
+    # from the pre-grasp). It pays when fewer than 1 - probe/nstep survive the first
+    # block; the survival seen in the previous direction decides.
+    probe_steps = int(steps[0]) + 1
+    probe = True
+    alive = np.ones(ngrasp, dtype=bool)
+    for direction in range(NDIR):
+        rows = np.flatnonzero(alive)
+        if len(rows) == 0:
+            break
+        if probe:
+            dpos, dang = run(rows, direction, probe_steps)
+            survive = (dpos[:, 0] < protocol.max_displacement) & (
+                dang[:, 0] < protocol.max_angle_deg
+            )
+            record_direction(
+                res, rows[~survive], direction, dpos[~survive], dang[~survive], protocol
+            )
+            if survive.any():
+                dpos, dang = run(rows[survive], direction, protocol.nstep)
+                record_direction(res, rows[survive], direction, dpos, dang, protocol)
+        else:
+            dpos, dang = run(rows, direction, protocol.nstep)
+            survive = (dpos[:, 0] < protocol.max_displacement) & (
+                dang[:, 0] < protocol.max_angle_deg
+            )
             record_direction(res, rows, direction, dpos, dang, protocol)
+        probe = survive.mean() < 1.0 - probe_steps / protocol.nstep
         if protocol.early_stop:
             alive &= res["success_dir"][:, direction]
     return HoldResult(**res)

@@ -1,12 +1,18 @@
-"""MuJoCo Warp backend: every grasp x direction of an object as one batch of worlds.
+"""MuJoCo Warp backend: every grasp x direction of many objects as one batch of worlds.
+
+Objects share a batch through a bank model: all their convex pieces are geoms of the one
+object body, and per world MJWarp reads the live object's mass properties and moves the
+other objects' pieces out of reach (`geom_pos`, `body_mass`, ... are per-world fields).
 
 The approach (pre-grasp -> grasp -> squeeze) does not depend on the direction, so it
 runs once per grasp in `ngrasp` worlds; its final state (qpos, qvel, actuator state,
 controls, mocap and the solver warm start) is then copied into `6 x ngrasp` worlds, which
 is the state each of the peer's per-direction resets would have reached, and the six
 holds run side by side (world `6 g + k` is grasp g, direction k). After each hold block
-the object poses come back to the host for the displacement test; the batch stops as
-soon as every world has failed. On CUDA each block of steps is a captured graph.
+the object poses come back to the host for the displacement test. Failed worlds (and,
+with `early_stop`, directions the peer would not reach) are dropped: once at most half of
+a batch is still needed, the live worlds' state moves into a smaller batch, and the run
+ends when none is left. On CUDA each block of steps is a captured graph.
 
 Contact and constraint buffers are sized from the scene: the contacts C MuJoCo finds at
 the grasp and squeeze poses (the deepest configurations of the schedule) with headroom,
@@ -16,18 +22,37 @@ friction and limit rows. An overflow is reported with the sizes to raise.
 
 from __future__ import annotations
 
+import copy
 import logging
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from factory.sim.backend_mujoco import empty_result, record_direction
 from factory.sim.protocol import displacement
-from factory.sim.scene import initial_qpos
-from factory.sim.types import DIRECTIONS, NDIR, HoldResult, Protocol, Scene, Schedule
+from factory.sim.scene import build_scene, initial_qpos
+from factory.sim.types import (
+    DIRECTIONS,
+    NDIR,
+    HoldResult,
+    Protocol,
+    Scene,
+    Schedule,
+    SimHand,
+    SimObject,
+)
 
 logger = logging.getLogger(__name__)
 
 _CONTACT_HEADROOM = 2.0
+# Most hold worlds of one batch (objects are grouped into batches up to this size).
+MAX_WORLDS = 24576
+# Compact the batch when at most this fraction of its worlds is still needed.
+_COMPACT_BELOW = 0.5
+# The state that carries one step into the next (MJWarp's solver warm-starts from qacc).
+_STATE = ("qpos", "qvel", "act", "ctrl", "mocap_pos", "mocap_quat", "qacc_warmstart", "time")
+_STATE_HOLD = _STATE + ("xfrc_applied",)
 _MIN_NCONMAX = 16
 
 
@@ -65,30 +90,44 @@ def buffer_sizes(scene: Scene, schedule: Schedule, squeeze_qpos: np.ndarray) -> 
     return nconmax, njmax
 
 
-class _Stepper:
-    """Advance a Data by `n` steps; on CUDA through a captured graph per `n`."""
+def _data_from(mjm, state: dict[str, np.ndarray], nconmax: int, njmax: int):
+    """Return a fresh MJWarp Data of `len(state['qpos'])` worlds holding `state`."""
+    import mujoco_warp as mjw
 
-    def __init__(self, m, d, device: str):
+    d = mjw.make_data(mjm, nworld=len(state["qpos"]), nconmax=nconmax, njmax=njmax)
+    for name, value in state.items():
+        getattr(d, name).assign(value)
+    return d
+
+
+class _Stepper:
+    """Advance a Data by a multiple of `unit` steps; on CUDA through one captured graph."""
+
+    def __init__(self, m, d, device: str, unit: int):
         import warp as wp
 
-        self.m, self.d = m, d
+        self.m, self.d, self.unit = m, d, unit
         self.cuda = wp.get_device(device).is_cuda
-        self.graphs: dict[int, object] = {}
+        self.graph = None
+
+    def _steps(self) -> None:
+        import mujoco_warp as mjw
+
+        for _ in range(self.unit):
+            mjw.step(self.m, self.d)
 
     def __call__(self, n: int) -> None:
-        import mujoco_warp as mjw
         import warp as wp
 
-        if not self.cuda:
-            for _ in range(n):
-                mjw.step(self.m, self.d)
-            return
-        if n not in self.graphs:
-            with wp.ScopedCapture() as capture:
-                for _ in range(n):
-                    mjw.step(self.m, self.d)
-            self.graphs[n] = capture.graph
-        wp.capture_launch(self.graphs[n])
+        for _ in range(n // self.unit):
+            if not self.cuda:
+                self._steps()
+                continue
+            if self.graph is None:
+                with wp.ScopedCapture() as capture:
+                    self._steps()
+                self.graph = capture.graph
+            wp.capture_launch(self.graph)
 
 
 def _check_overflow(d, naconmax: int, njmax: int, what: str) -> None:
@@ -106,118 +145,219 @@ def _check_overflow(d, naconmax: int, njmax: int, what: str) -> None:
         )
 
 
-def simulate(
-    scene: Scene,
-    schedule: Schedule,
-    squeeze_qpos: np.ndarray,
-    protocol: Protocol,
-    device: str = "cpu",
-) -> HoldResult:
-    """Run the six-direction test of one object's grasps as batched MJWarp worlds.
+@dataclass(frozen=True, kw_only=True)
+class WarpJob:
+    """One object's grasps for the MJWarp backend.
+
+    Attributes:
+        obj: the object (its pieces go into the bank model).
+        scene: the object's own simulation scene (mass properties, buffer sizing).
+        schedule: the grasps' drive targets.
+        squeeze_qpos: (ngrasp, nq_hand) squeeze poses.
+    """
+
+    obj: SimObject
+    scene: Scene
+    schedule: Schedule
+    squeeze_qpos: np.ndarray
+
+
+# Per-body and per-dof fields that differ between the objects of a bank (MJWarp batches them
+# per world); the geoms of the other objects are moved `_FAR` above the scene instead.
+_BODY_FIELDS = (
+    "body_mass",
+    "body_subtreemass",
+    "body_inertia",
+    "body_ipos",
+    "body_iquat",
+    "body_invweight0",
+)
+_DOF_FIELDS = ("dof_invweight0",)
+_FAR = 100.0
+
+
+class _Bank:
+    """A model holding the pieces of several objects, one object live per world.
+
+    Every object's pieces are geoms of the one object body; in a world of object k the
+    other objects' pieces sit `_FAR` m above the scene, where nothing reaches them, and
+    the body's mass properties are object k's (MJWarp reads these per world).
+    """
+
+    def __init__(self, hand: SimHand, jobs: list[WarpJob], protocol: Protocol):
+        import mujoco_warp as mjw
+
+        if len(jobs) == 1:
+            self.scene = jobs[0].scene
+        else:
+            pieces = tuple(p for job in jobs for p in job.obj.pieces)
+            self.scene = build_scene(hand, SimObject(id="bank", scale=1.0, pieces=pieces), protocol)
+        self.m = mjw.put_model(self.scene.model)
+        self.njob = len(jobs)
+        if self.njob == 1:
+            return
+        object_geoms = np.flatnonzero(self.scene.geom_object)
+        bounds = np.cumsum([0] + [len(job.obj.pieces) for job in jobs])
+        geom_pos = np.repeat(self.m.geom_pos.numpy()[:1], self.njob, axis=0)  # (njob, ngeom, 3)
+        for k in range(self.njob):
+            others = np.delete(object_geoms, np.arange(bounds[k], bounds[k + 1]))
+            geom_pos[k, others, 2] += _FAR
+        self.per_job = {"geom_pos": geom_pos}
+        own = [mjw.put_model(job.scene.model) for job in jobs]
+        for name in _BODY_FIELDS + _DOF_FIELDS:
+            self.per_job[name] = np.concatenate([getattr(mk, name).numpy()[:1] for mk in own])
+
+    def model(self, job_of_world: np.ndarray):
+        """Return the model with its per-world fields for worlds of these jobs."""
+        import warp as wp
+
+        if self.njob == 1:
+            return self.m
+        m = copy.copy(self.m)
+        for name, value in self.per_job.items():
+            field = getattr(self.m, name)
+            setattr(m, name, wp.array(value[job_of_world], dtype=field.dtype))
+        return m
+
+
+def simulate_many(
+    hand: SimHand, jobs: list[WarpJob], protocol: Protocol, device: str = "cpu"
+) -> list[HoldResult]:
+    """Run the six-direction test of several objects' grasps as batches of MJWarp worlds.
+
+    Objects share a batch (a bank model) up to `MAX_WORLDS` hold worlds per batch.
 
     Args:
-        scene: the compiled simulation scene.
-        schedule: the grasps' drive targets.
-        squeeze_qpos: (ngrasp, nq_hand) squeeze poses (buffer sizing).
+        hand: the hand.
+        jobs: one per object.
         protocol: the preset.
         device: Warp device (`cpu`, `cuda`, `cuda:N`).
 
     Returns:
-        Per grasp and direction: held, fail reason, displacement where it stopped.
-
+        One result per job: per grasp and direction, held, fail reason, displacement.
     """
-    import mujoco_warp as mjw
     import warp as wp
 
-    mjm = scene.model
-    ngrasp = schedule.qpos0.shape[0]
-    res = empty_result(ngrasp)
-    if ngrasp == 0:
-        return HoldResult(**res)
-    nconmax, njmax = buffer_sizes(scene, schedule, squeeze_qpos)
-    nworld = NDIR * ngrasp
-    obj = slice(scene.object_qposadr, scene.object_qposadr + 7)
+    out: list[HoldResult | None] = [None] * len(jobs)
+    groups, current, size = [], [], 0
+    for k, job in enumerate(jobs):
+        n = NDIR * job.schedule.qpos0.shape[0]
+        if n == 0:
+            out[k] = HoldResult(**empty_result(0))
+            continue
+        if current and size + n > MAX_WORLDS:
+            groups.append(current)
+            current, size = [], 0
+        current.append(k)
+        size += n
+    if current:
+        groups.append(current)
     with wp.ScopedDevice(device):
-        m = mjw.put_model(mjm)
-        # Approach: one world per grasp.
-        da = mjw.make_data(mjm, nworld=ngrasp, nconmax=nconmax, njmax=njmax)
-        da.qpos.assign(schedule.qpos0)
-        da.ctrl.assign(schedule.ctrl0)
-        step = _Stepper(m, da, device)
-        for k in range(schedule.ctrl.shape[1]):
-            da.mocap_pos.assign(schedule.mocap_pos[:, k][:, None, :])
-            da.mocap_quat.assign(schedule.mocap_quat[:, k][:, None, :])
-            da.ctrl.assign(schedule.ctrl[:, k])
-            step(protocol.approach_substeps)
-        _check_overflow(da, ngrasp * nconmax, njmax, "approach")
-        # Hold: six worlds per grasp, each starting from the approach's final state.
-        dh = mjw.make_data(mjm, nworld=nworld, nconmax=nconmax, njmax=njmax)
-        for name in (
-            "qpos",
-            "qvel",
-            "act",
-            "ctrl",
-            "mocap_pos",
-            "mocap_quat",
-            "qacc_warmstart",
-            "time",
-        ):
-            src = getattr(da, name).numpy()
-            getattr(dh, name).assign(np.repeat(src, NDIR, axis=0))
-        xfrc = np.zeros((nworld, mjm.nbody, 6))
-        xfrc[:, scene.object_bodyid, :3] = np.tile(protocol.force * DIRECTIONS, (ngrasp, 1))
-        dh.xfrc_applied.assign(xfrc)
-        step = _Stepper(m, dh, device)
-        dpos = np.full((nworld, protocol.hold_blocks), np.nan)
-        dang = np.full((nworld, protocol.hold_blocks), np.nan)
-        alive = np.ones(nworld, dtype=bool)
-        failed = np.zeros(nworld, dtype=bool)
-        later = np.tile(np.arange(NDIR), ngrasp)  # (nworld,) direction index of each world
-        for block in range(protocol.hold_blocks):
-            step(protocol.hold_substeps)
-            pose = dh.qpos.numpy()[:, obj]
-            p, a = displacement(schedule.object_pose0, pose, protocol.angle_check)
-            dpos[alive, block], dang[alive, block] = p[alive], a[alive]
-            failed |= alive & ~((p < protocol.max_displacement) & (a < protocol.max_angle_deg))
-            alive &= ~failed
-            if protocol.early_stop:
-                # The peer runs directions in order and stops at the first failure: a world
-                # is still needed only while no earlier direction of its grasp has failed.
-                first = np.where(
-                    failed.reshape(ngrasp, NDIR).any(axis=1),
-                    failed.reshape(ngrasp, NDIR).argmax(axis=1),
-                    NDIR,
-                )
-                alive &= later < np.repeat(first, NDIR)
-            if not alive.any():
-                break
-        _check_overflow(dh, nworld * nconmax, njmax, "hold")
-    rows = np.arange(ngrasp)
-    dpos = dpos.reshape(ngrasp, NDIR, -1)
-    dang = dang.reshape(ngrasp, NDIR, -1)
-    for direction in range(NDIR):
-        record_direction(res, rows, direction, dpos[:, direction], dang[:, direction], protocol)
-    if protocol.early_stop:
-        _mask_after_first_failure(res)
-    return HoldResult(**res)
+        for group in groups:
+            results = _simulate_bank(hand, [jobs[k] for k in group], protocol, device)
+            for k, result in zip(group, results, strict=True):
+                out[k] = result
+    return out
+
+
+def _simulate_bank(
+    hand: SimHand, jobs: list[WarpJob], protocol: Protocol, device: str
+) -> list[HoldResult]:
+    bank = _Bank(hand, jobs, protocol)
+    mjm = bank.scene.model
+    sizes = [buffer_sizes(job.scene, job.schedule, job.squeeze_qpos) for job in jobs]
+    nconmax, njmax = max(s[0] for s in sizes), max(s[1] for s in sizes)
+    counts = [job.schedule.qpos0.shape[0] for job in jobs]
+    ngrasp = int(sum(counts))
+    job_of_grasp = np.repeat(np.arange(len(jobs)), counts)
+    cat = {
+        name: np.concatenate([getattr(job.schedule, name) for job in jobs])
+        for name in ("qpos0", "ctrl0", "ctrl", "mocap_pos", "mocap_quat")
+    }
+    pose0 = np.concatenate(
+        [np.tile(job.schedule.object_pose0, (n, 1)) for job, n in zip(jobs, counts, strict=True)]
+    )  # (ngrasp, 7)
+    unit = math.gcd(protocol.approach_substeps, protocol.hold_substeps)
+    obj = slice(bank.scene.object_qposadr, bank.scene.object_qposadr + 7)
+
+    # Approach: one world per grasp.
+    da = _data_from(mjm, {"qpos": cat["qpos0"], "ctrl": cat["ctrl0"]}, nconmax, njmax)
+    step = _Stepper(bank.model(job_of_grasp), da, device, unit)
+    for k in range(cat["ctrl"].shape[1]):
+        da.mocap_pos.assign(cat["mocap_pos"][:, k][:, None, :])
+        da.mocap_quat.assign(cat["mocap_quat"][:, k][:, None, :])
+        da.ctrl.assign(cat["ctrl"][:, k])
+        step(protocol.approach_substeps)
+    _check_overflow(da, ngrasp * nconmax, njmax, "approach")
+
+    # Hold: six worlds per grasp, each starting from the approach's final state.
+    nworld = NDIR * ngrasp
+    state = {name: np.repeat(getattr(da, name).numpy(), NDIR, axis=0) for name in _STATE}
+    xfrc = np.zeros((nworld, mjm.nbody, 6))
+    xfrc[:, bank.scene.object_bodyid, :3] = np.tile(protocol.force * DIRECTIONS, (ngrasp, 1))
+    state["xfrc_applied"] = xfrc
+    job_of_world = np.repeat(job_of_grasp, NDIR)
+    pose0_world = np.repeat(pose0, NDIR, axis=0)
+    world = np.arange(nworld)  # original world of each simulated world
+    dh = _data_from(mjm, state, nconmax, njmax)
+    step = _Stepper(bank.model(job_of_world), dh, device, unit)
+    dpos = np.full((nworld, protocol.hold_blocks), np.nan)
+    dang = np.full((nworld, protocol.hold_blocks), np.nan)
+    alive = np.ones(nworld, dtype=bool)
+    failed = np.zeros(nworld, dtype=bool)
+    world_dir = np.tile(np.arange(NDIR), ngrasp)  # (nworld,) direction of each world
+    for block in range(protocol.hold_blocks):
+        step(protocol.hold_substeps)
+        pose = dh.qpos.numpy()[:, obj]
+        p, a = displacement(pose0_world[world], pose, protocol.angle_check)
+        live = alive[world]
+        dpos[world[live], block], dang[world[live], block] = p[live], a[live]
+        held = (p < protocol.max_displacement) & (a < protocol.max_angle_deg)
+        failed[world[live & ~held]] = True
+        alive &= ~failed
+        if protocol.early_stop:
+            # The peer runs directions in order and stops at the first failure: a world
+            # is still needed only while no earlier direction of its grasp has failed.
+            per_grasp = failed.reshape(ngrasp, NDIR)
+            first = np.where(per_grasp.any(axis=1), per_grasp.argmax(axis=1), NDIR)
+            alive &= world_dir < np.repeat(first, NDIR)
+        if not alive.any():
+            break
+        keep = np.flatnonzero(alive[world])
+        if block + 1 < protocol.hold_blocks and len(keep) <= _COMPACT_BELOW * len(world):
+            # Stop simulating failed worlds: move the live ones into a smaller batch.
+            _check_overflow(dh, len(world) * nconmax, njmax, "hold")
+            state = {name: getattr(dh, name).numpy()[keep] for name in _STATE_HOLD}
+            world = world[keep]
+            dh = _data_from(mjm, state, nconmax, njmax)
+            step = _Stepper(bank.model(job_of_world[world]), dh, device, unit)
+            logger.debug("hold block %d: %d worlds left", block, len(world))
+    _check_overflow(dh, len(world) * nconmax, njmax, "hold")
+
+    results, start = [], 0
+    for n in counts:
+        res = empty_result(n)
+        rows = np.arange(n)
+        sub_pos = dpos[NDIR * start : NDIR * (start + n)].reshape(n, NDIR, -1)
+        sub_ang = dang[NDIR * start : NDIR * (start + n)].reshape(n, NDIR, -1)
+        for direction in range(NDIR):
+            record_direction(
+                res, rows, direction, sub_pos[:, direction], sub_ang[:, direction], protocol
+            )
+        if protocol.early_stop:
+            _mask_after_first_failure(res)
+        results.append(HoldResult(**res))
+        start += n
+    return results
 
 
 def _mask_after_first_failure(res: dict[str, np.ndarray]) -> None:
     """Report directions after a grasp's first failure as not run, as the C backend does."""
     held = res["success_dir"]
     ran = np.concatenate(
-        [np.ones((held.shape[0], 1), bool), np.cumprod(held, axis=1)[:, :-1].astype(bool)], axis=1
+        [np.ones((held.shape[0], 1), bool), np.cumprod(held, axis=1)[:, :-1].astype(bool)],
+        axis=1,
     )
     res["success_dir"] &= ran
     res["delta_pos"][~ran] = np.nan
     res["delta_angle_deg"][~ran] = np.nan
-
-
-def simulate_many(
-    jobs: list[tuple[Scene, Schedule, np.ndarray]], protocol: Protocol, device: str = "cpu"
-) -> list[HoldResult]:
-    """Run `simulate` for each (scene, schedule, squeeze poses) job, one batch per object."""
-    return [
-        simulate(scene, schedule, squeeze, protocol, device=device)
-        for scene, schedule, squeeze in jobs
-    ]

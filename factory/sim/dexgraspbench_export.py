@@ -30,12 +30,15 @@ logger = logging.getLogger(__name__)
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     aw, ax, ay, az = np.moveaxis(a, -1, 0)
     bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack([
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    ], axis=-1)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -44,9 +47,12 @@ def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return _quat_mul(_quat_mul(q, qv), conj)[..., 1:]
 
 
-def to_export_qpos(qpos: np.ndarray, joint_names: tuple[str, ...],
-                   joint_order: tuple[str, ...], root_offset: tuple[np.ndarray, np.ndarray]
-                   ) -> np.ndarray:
+def to_export_qpos(
+    qpos: np.ndarray,
+    joint_names: tuple[str, ...],
+    joint_order: tuple[str, ...],
+    root_offset: tuple[np.ndarray, np.ndarray],
+) -> np.ndarray:
     """Map our qpos to the benchmark's: root frame moved by `root_offset`, joints reordered.
 
     Args:
@@ -57,6 +63,7 @@ def to_export_qpos(qpos: np.ndarray, joint_names: tuple[str, ...],
 
     Returns:
         (ngrasp, 7 + njoint) benchmark poses.
+
     """
     pos, quat = np.asarray(root_offset[0], float), np.asarray(root_offset[1], float)
     out = np.empty_like(qpos)
@@ -73,9 +80,14 @@ def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def write_object_folder(out: Path, object_id: str, scale: float,
-                        pieces: list[tuple[np.ndarray, np.ndarray]],
-                        surface: tuple[np.ndarray, np.ndarray], volume: float) -> Path:
+def write_object_folder(
+    out: Path,
+    object_id: str,
+    scale: float,
+    pieces: list[tuple[np.ndarray, np.ndarray]],
+    surface: tuple[np.ndarray, np.ndarray],
+    volume: float,
+) -> Path:
     """Write a MeshProcess-style object folder at unit scale.
 
     Args:
@@ -88,6 +100,7 @@ def write_object_folder(out: Path, object_id: str, scale: float,
 
     Returns:
         The object folder (the grasp dicts' `obj_path`).
+
     """
     folder = out / "objects" / object_id
     (folder / "urdf" / "meshes").mkdir(parents=True, exist_ok=True)
@@ -103,10 +116,16 @@ def write_object_folder(out: Path, object_id: str, scale: float,
     return folder
 
 
-def write_grasps(out: Path, object_folder: Path, object_id: str, scale: float,
-                 grasps: GraspSet, joint_order: tuple[str, ...],
-                 root_offset: tuple[np.ndarray, np.ndarray],
-                 object_pose: np.ndarray | None = None) -> list[Path]:
+def write_grasps(
+    out: Path,
+    object_folder: Path,
+    object_id: str,
+    scale: float,
+    grasps: GraspSet,
+    joint_order: tuple[str, ...],
+    root_offset: tuple[np.ndarray, np.ndarray],
+    object_pose: np.ndarray | None = None,
+) -> list[Path]:
     """Write one pickled dict per grasp in the benchmark's format.
 
     Args:
@@ -121,12 +140,15 @@ def write_grasps(out: Path, object_folder: Path, object_id: str, scale: float,
 
     Returns:
         The written files.
+
     """
     pose = np.array([0, 0, 0, 1.0, 0, 0, 0]) if object_pose is None else np.asarray(object_pose)
     folder = out / "graspdata" / object_id / f"scale{round(scale * 1000):03d}_pose000"
     folder.mkdir(parents=True, exist_ok=True)
-    qpos = {k: to_export_qpos(getattr(grasps, k), grasps.joint_names, joint_order, root_offset)
-            for k in ("pregrasp", "grasp", "squeeze")}
+    qpos = {
+        k: to_export_qpos(getattr(grasps, k), grasps.joint_names, joint_order, root_offset)
+        for k in ("pregrasp", "grasp", "squeeze")
+    }
     files = []
     for i in range(grasps.ngrasp):
         record = {

@@ -46,26 +46,24 @@ def _coerce(key: str, value: Any, hint: Any) -> Any:
     if hint is bool:
         if isinstance(value, bool):
             return value
-        raise ValueError(f"protocol override {key!r}: got {value!r} (expected true or false)")
+        raise ValueError(f"overrides.{key}: got {value!r} (expected true or false)")
     if hint is int:
         if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
             return value
-        raise ValueError(f"protocol override {key!r}: got {value!r} (expected int >= 0)")
+        raise ValueError(f"overrides.{key}: got {value!r} (expected int >= 0)")
     if hint is float:
         if isinstance(value, int | float) and not isinstance(value, bool):
             return float(value)
-        raise ValueError(f"protocol override {key!r}: got {value!r} (expected number)")
+        raise ValueError(f"overrides.{key}: got {value!r} (expected number)")
     if hint is AngleCheck:
         choices = [c.value for c in AngleCheck]
         if value in choices:
             return AngleCheck(value)
-        raise ValueError(
-            f"protocol override {key!r}: got {value!r} (expected {' or '.join(choices)})"
-        )
+        raise ValueError(f"overrides.{key}: got {value!r} (expected {' or '.join(choices)})")
     if hint is str:
         if isinstance(value, str):
             return value
-        raise ValueError(f"protocol override {key!r}: got {value!r} (expected string)")
+        raise ValueError(f"overrides.{key}: got {value!r} (expected string)")
     if origin is tuple:
         n = len(typing.get_args(hint))
         if (
@@ -74,7 +72,7 @@ def _coerce(key: str, value: Any, hint: Any) -> Any:
             and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
         ):
             return tuple(float(v) for v in value)
-        raise ValueError(f"protocol override {key!r}: got {value!r} (expected {n} numbers)")
+        raise ValueError(f"overrides.{key}: got {value!r} (expected {n} numbers)")
     raise TypeError(f"protocol field {key!r} has no override rule")  # pragma: no cover
 
 
@@ -104,20 +102,21 @@ def get_preset(name: str, overrides: Mapping[str, Any] | None = None) -> Protoco
             close = difflib.get_close_matches(key, overridable(), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ValueError(
-                f"protocol override {key!r}: unknown constant "
+                f"overrides.{key}: unknown constant "
                 f"(expected one of timestep, kp, object_mass, ...{hint})"
             )
         changes[key] = _coerce(key, value, hints[key])
     protocol = dataclasses.replace(base, **changes)
+    for key in ("approach_waypoints", "approach_substeps", "hold_blocks", "hold_substeps"):
+        if getattr(protocol, key) < 1:
+            raise ValueError(f"overrides.{key}: got {getattr(protocol, key)!r} (expected int >= 1)")
     if protocol.integrator not in ("euler", "implicit", "implicitfast", "rk4"):
         raise ValueError(
-            f"protocol override 'integrator': got {protocol.integrator!r} "
+            f"overrides.integrator: got {protocol.integrator!r} "
             "(expected euler, implicit, implicitfast or rk4)"
         )
     if protocol.cone not in ("elliptic", "pyramidal"):
-        raise ValueError(
-            f"protocol override 'cone': got {protocol.cone!r} (expected elliptic or pyramidal)"
-        )
+        raise ValueError(f"overrides.cone: got {protocol.cone!r} (expected elliptic or pyramidal)")
     return protocol
 
 

@@ -11,6 +11,7 @@ explicitly as identity), which MuJoCo >= 3.17 needs.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from pathlib import Path
 
@@ -223,6 +224,20 @@ def build_scene(
         thumb=names.index(hand.thumb),
         object_mass=float(model.body("object").mass[0]),
     )
+
+
+def with_contact_margin(scene: Scene, margin: float) -> Scene:
+    """Return a copy of the scene whose object geoms have margin = gap = `margin`.
+
+    The peer evaluator sets these on its one model for the contact metrics; a copy keeps
+    the simulation model untouched and costs no second compile.
+    """
+    import copy
+
+    model = copy.copy(scene.model)
+    model.geom_margin[scene.geom_object] = margin
+    model.geom_gap[scene.geom_object] = margin
+    return dataclasses.replace(scene, model=model)
 
 
 def _object_volume(obj: SimObject) -> float:

@@ -17,7 +17,7 @@ import numpy as np
 
 from factory.sim.metrics import contact_gate, contact_metrics
 from factory.sim.protocol import make_schedule
-from factory.sim.scene import build_scene
+from factory.sim.scene import build_scene, with_contact_margin
 from factory.sim.types import (
     NDIR,
     FailReason,
@@ -74,6 +74,8 @@ def _subset(schedule: Schedule, rows: np.ndarray) -> Schedule:
 
 def _simulate(
     backend: Backend,
+    hand: SimHand,
+    objs: list[SimObject],
     jobs: list[tuple[Scene, Schedule, np.ndarray]],
     protocol: Protocol,
     device: str,
@@ -82,7 +84,11 @@ def _simulate(
     if backend == "mujoco_warp":
         from factory.sim import backend_warp
 
-        return backend_warp.simulate_many(jobs, protocol, device=device)
+        warp_jobs = [
+            backend_warp.WarpJob(obj=obj, scene=scene, schedule=schedule, squeeze_qpos=squeeze)
+            for obj, (scene, schedule, squeeze) in zip(objs, jobs, strict=True)
+        ]
+        return backend_warp.simulate_many(hand, warp_jobs, protocol, device=device)
     from factory.sim import backend_mujoco
 
     if backend == "loop":
@@ -124,9 +130,12 @@ def validate(
         grasps = to_hand_order(hand, grasps)
         pose = np.asarray(obj.pose, dtype=np.float64)
         scene = build_scene(hand, obj, protocol)
-        metric_scene = build_scene(
-            hand, obj, protocol, margin=protocol.contact_margin, self_collision=True
-        )
+        if protocol.hand_self_collision:
+            metric_scene = with_contact_margin(scene, protocol.contact_margin)
+        else:  # the metrics need hand-hand contacts (self-penetration)
+            metric_scene = build_scene(
+                hand, obj, protocol, margin=protocol.contact_margin, self_collision=True
+            )
         metrics = contact_metrics(metric_scene, grasps, protocol, pose)
         reason = np.zeros(grasps.ngrasp, dtype=np.int8)
         if protocol.contact_gate:
@@ -137,7 +146,8 @@ def validate(
         prepared.append((grasps.ngrasp, metrics, reason, rows))
         sims.append((scene, _subset(schedule, rows), grasps.squeeze[rows]))
         logger.debug("%s: %d of %d grasps pass the gates", obj.id, len(rows), grasps.ngrasp)
-    holds = _simulate(backend, sims, protocol, device, nthread)
+    objs = [obj for obj, _ in jobs]
+    holds = _simulate(backend, hand, objs, sims, protocol, device, nthread)
     out = []
     for (ngrasp, metrics, reason, rows), hold in zip(prepared, holds, strict=True):
         success_dir = np.zeros((ngrasp, NDIR), dtype=bool)

@@ -2,7 +2,8 @@
 
 One shard, `dataset` (a reduce over every upstream shard), holding `episodes-NNNN.mcap`
 (Foxglove-viewable, bounded size), `grasps.npz`, `foxglove_layout.json` and
-`dataset.json` (see `factory.dataset`). Needs a `trajectories` stage and an `objects`
+`dataset.json` (see `factory.dataset`), plus `dexgraspbench/`: the validated grasps and
+their objects in DexGraspBench's input layout (written by `factory.sim`). Needs a `trajectories` stage and an `objects`
 stage; `grasps` and `validate` stages, when listed in `needs`, feed the grasp export.
 """
 
@@ -16,6 +17,7 @@ from factory.errors import InputError
 from factory.pipeline.stage import RunContext, ShardPlan, Stage, Upstream, register
 
 SHARD = "dataset"
+BENCHMARK_FOLDER = "dexgraspbench"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -72,7 +74,7 @@ class ExportStage(Stage):
 
     version = "1"
     Params = ExportParams
-    code = ("factory.dataset", "factory.hands")
+    code = ("factory.dataset", "factory.hands", "factory.sim", "factory.geometry")
     batch = 1
 
     def plan(self, upstream: Upstream, params: ExportParams) -> list[ShardPlan]:
@@ -137,6 +139,7 @@ class ExportStage(Stage):
                 ctx.rng(shard),
                 progress=ctx.progress.advance,
             )
+            _write_benchmark(ctx.out(shard) / BENCHMARK_FOLDER, grasp_shards, objects, pack)
 
 
 def _upstream_hash(upstream: Upstream) -> str:
@@ -148,3 +151,46 @@ def _upstream_hash(upstream: Upstream) -> str:
             key = json.loads(manifest.read_text()).get("key", "") if manifest.exists() else ""
             keys.append(f"{view.id}[{name}]={key}")
     return hashlib.sha256("\n".join(sorted(keys)).encode()).hexdigest()
+
+
+def _write_benchmark(out, grasp_shards, objects, pack) -> None:
+    """Write the validated grasps in DexGraspBench's layout (`factory.sim`'s writer)."""
+    import numpy as np
+
+    from factory.geometry.io import read_obj
+    from factory.sim.dexgraspbench_export import write_grasps, write_object_folder
+    from factory.sim.types import GraspSet
+
+    offset = (
+        np.array(pack.spec.export.root_offset.pos),
+        np.array(pack.spec.export.root_offset.quat),
+    )
+    for shard in grasp_shards:
+        with (
+            np.load(shard.grasps, allow_pickle=False) as g,
+            np.load(shard.validation, allow_pickle=False) as v,
+        ):
+            ok = v["success"].astype(bool)
+            if not ok.any():
+                continue
+            grasps = GraspSet(
+                pregrasp=g["pregrasp"][ok],
+                grasp=g["grasp"][ok],
+                squeeze=g["squeeze"][ok],
+                joint_names=tuple(str(n) for n in g["joint_names"]),
+            )
+        folder = objects.dir(shard.name)
+        record = json.loads((folder / "object.json").read_text())
+        surface = read_obj(folder / "surface.obj")
+        pieces = [read_obj(p) for p in sorted((folder / "pieces").glob("*.obj"))]
+        object_id, scale = record["id"], float(record["scale"])
+        object_folder = write_object_folder(
+            out,
+            object_id,
+            scale,
+            [(p.vertices, p.faces) for p in pieces],
+            (surface.vertices, surface.faces),
+            float(record["volume"]),
+        )
+        order = tuple(pack.spec.export.joint_order) or grasps.joint_names
+        write_grasps(out, object_folder, object_id, scale, grasps, order, offset)

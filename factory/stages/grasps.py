@@ -37,7 +37,7 @@ class GraspParams(SynthesisOptions):
     def __post_init__(self):
         super().__post_init__()
         if not isinstance(self.hand, str) or not self.hand:
-            raise ValueError(f"hand: got {self.hand!r} (expected a hand pack name or path)")
+            raise ValueError(f"got {self.hand!r} (expected hand: a hand pack name or path)")
 
 
 def _pack_files(hand: str) -> tuple[Path, ...]:

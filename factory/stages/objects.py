@@ -40,6 +40,7 @@ class ObjectsParams:
         repair_resolution: voxels across the bounding-box diagonal when a mesh that is
             not watertight is rebuilt.
         max_parts: a rebuilt mesh in more separate solids than this is rejected.
+
     """
 
     sources: tuple[Source, ...] = ("procedural",)

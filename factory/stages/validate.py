@@ -13,8 +13,10 @@ parameters).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -49,13 +51,20 @@ class ValidateParams:
     def __post_init__(self):
         from factory.sim.presets import get_preset
 
-        try:
-            get_preset(self.protocol, self.overrides)
-        except ValueError as err:
-            key = "protocol" if str(err).startswith("unknown protocol") else "overrides"
-            raise ValueError(f"{key}: {err}") from None
+        # Raises ValueError naming `protocol` or `overrides.<key>`, positioned by the engine.
+        get_preset(self.protocol, self.overrides)
         if self.threads < 0:
             raise ValueError(f"threads: got {self.threads!r} (expected int >= 0)")
+
+
+def _pack_files(hand: str) -> tuple[Path, ...]:
+    """Return the hand pack YAML (shipped or a path) so its content enters the keys."""
+    spec = importlib.util.find_spec("factory.hands")
+    shipped = Path(next(iter(spec.submodule_search_locations))) / f"{hand}.yaml"
+    if shipped.is_file():
+        return (shipped,)
+    path = Path(hand)
+    return (path,) if path.is_file() else ()
 
 
 def _backend(params: ValidateParams, device: str) -> str:
@@ -70,15 +79,16 @@ class ValidateStage(Stage):
 
     version = "1"
     Params = ValidateParams
-    code = ("factory.sim",)
+    code = ("factory.sim", "factory.hands")
     batch = 64
 
     def plan(self, upstream: Upstream, params: ValidateParams) -> list[ShardPlan]:
         """Return one shard per grasps shard, reading it and the objects shard of its name."""
         grasps = upstream.of_type("grasps")
         objects = upstream.of_type("objects")
+        files = _pack_files(params.hand)
         return [
-            ShardPlan(name=name, inputs={grasps.id: (name,), objects.id: (name,)})
+            ShardPlan(name=name, inputs={grasps.id: (name,), objects.id: (name,)}, files=files)
             for name in grasps.shards
         ]
 

@@ -172,37 +172,28 @@ def _held(q: float, g: wp.float64, lo: float, hi: float) -> bool:
 
 
 @wp.func
-def _damped_step(
+def _solve_free(
     worldid: int,
-    # Model:
-    jnt_lo: wp.array(dtype=float),
-    jnt_hi: wp.array(dtype=float),
     lam: float,
-    max_step: float,
     # In:
-    q_in: wp.array2d(dtype=float),
     hess_in: wp.array3d(dtype=wp.float64),
     grad_in: wp.array2d(dtype=wp.float64),
+    held_in: wp.array2d(dtype=int),
     # Out:
     chol_out: wp.array3d(dtype=wp.float64),
     step_out: wp.array2d(dtype=wp.float64),
-    trial_out: wp.array2d(dtype=float),
-) -> float:
-    """Solve (H + lam diag H) dq = -g on the joints not held by an active bound.
-
-    Returns the largest joint change of the clamped trial point `trial_out`.
-    """
-    nq = q_in.shape[1]
+):
+    """Solve (H + lam diag H) dq = -g for the free joints, dq = 0 for the held ones."""
+    nq = grad_in.shape[1]
     damping = wp.float64(1.0 + lam)
     for a in range(nq):
-        held_a = _held(q_in[worldid, a], grad_in[worldid, a], jnt_lo[a], jnt_hi[a])
+        held_a = held_in[worldid, a] != 0
         step_out[worldid, a] = wp.where(held_a, wp.float64(0.0), -grad_in[worldid, a])
         for b in range(nq):
-            held_b = _held(q_in[worldid, b], grad_in[worldid, b], jnt_lo[b], jnt_hi[b])
             v = hess_in[worldid, a, b]
             if a == b:
                 v = wp.where(held_a, wp.float64(1.0), v * damping + wp.float64(1e-12))
-            elif held_a or held_b:
+            elif held_a or held_in[worldid, b] != 0:
                 v = wp.float64(0.0)
             chol_out[worldid, a, b] = v
     # In-place Cholesky factorisation A = L L^T (lower triangle), then two triangular solves.
@@ -228,16 +219,49 @@ def _damped_step(
         for k in range(a + 1, nq):
             s -= chol_out[worldid, k, a] * step_out[worldid, k]
         step_out[worldid, a] = s / chol_out[worldid, a, a]
-    # Trust region: shrink the step so no joint moves more than `max_step`, which keeps
-    # the solve in the basin of the warm start as SLSQP's line search does.
-    longest = float(0.0)  # noqa: UP018 (a dynamic Warp variable)
+
+
+@wp.func
+def _damped_step(
+    worldid: int,
+    # Model:
+    jnt_lo: wp.array(dtype=float),
+    jnt_hi: wp.array(dtype=float),
+    lam: float,
+    # In:
+    q_in: wp.array2d(dtype=float),
+    hess_in: wp.array3d(dtype=wp.float64),
+    grad_in: wp.array2d(dtype=wp.float64),
+    # Out:
+    held_out: wp.array2d(dtype=int),
+    chol_out: wp.array3d(dtype=wp.float64),
+    step_out: wp.array2d(dtype=wp.float64),
+    trial_out: wp.array2d(dtype=float),
+) -> float:
+    """Take a projected Newton step (Bertsekas 1982) with Levenberg-Marquardt damping.
+
+    Joints on a bound that the gradient pushes past are held; so are joints on a bound
+    that the free step would push past, and the step is solved again without them.
+    Returns the largest joint change of the clamped trial point `trial_out`.
+    """
+    nq = q_in.shape[1]
     for a in range(nq):
-        longest = wp.max(longest, wp.abs(float(step_out[worldid, a])))
-    shrink = wp.min(1.0, max_step / wp.max(longest, 1e-12))
+        held_out[worldid, a] = int(
+            _held(q_in[worldid, a], grad_in[worldid, a], jnt_lo[a], jnt_hi[a])
+        )
+    _solve_free(worldid, lam, hess_in, grad_in, held_out, chol_out, step_out)
+    changed = int(0)  # noqa: UP018 (a dynamic Warp variable)
+    for a in range(nq):
+        qa = q_in[worldid, a]
+        if _held(qa, -step_out[worldid, a], jnt_lo[a], jnt_hi[a]) and held_out[worldid, a] == 0:
+            held_out[worldid, a] = 1
+            changed = 1
+    if changed != 0:
+        _solve_free(worldid, lam, hess_in, grad_in, held_out, chol_out, step_out)
     largest = float(0.0)  # noqa: UP018 (a dynamic Warp variable)
     for a in range(nq):
         qa = q_in[worldid, a]
-        qt = wp.clamp(qa + shrink * float(step_out[worldid, a]), jnt_lo[a], jnt_hi[a])
+        qt = wp.clamp(qa + float(step_out[worldid, a]), jnt_lo[a], jnt_hi[a])
         trial_out[worldid, a] = qt
         largest = wp.max(largest, wp.abs(qt - qa))
     return largest
@@ -264,7 +288,6 @@ def _solve(
     inv_unit2: float,
     n_iters: int,
     tol: float,
-    max_step: float,
     # In:
     weight_in: wp.array2d(dtype=float),
     target_in: wp.array2d(dtype=wp.vec3),
@@ -281,6 +304,7 @@ def _solve(
     grad_out: wp.array2d(dtype=wp.float64),
     chol_out: wp.array3d(dtype=wp.float64),
     step_out: wp.array2d(dtype=wp.float64),
+    held_out: wp.array2d(dtype=int),
 ) -> float:
     """Projected Levenberg-Marquardt from `solution_out`; returns the final cost."""
     nq = solution_out.shape[1]
@@ -294,8 +318,8 @@ def _solve(
                       target_in, jac_out, hess_out, grad_out)  # fmt: skip
     lam = float(1e-3)  # noqa: UP018 (a dynamic Warp variable)
     for _it in range(n_iters):
-        largest = _damped_step(worldid, jnt_lo, jnt_hi, lam, max_step, solution_out, hess_out,
-                               grad_out, chol_out, step_out, trial_out)  # fmt: skip
+        largest = _damped_step(worldid, jnt_lo, jnt_hi, lam, solution_out, hess_out,
+                               grad_out, held_out, chol_out, step_out, trial_out)  # fmt: skip
         if largest < tol:
             break
         _fk(worldid, body_parent, body_pos, body_quat, body_jnt, jnt_axis, jnt_pos,
@@ -345,9 +369,9 @@ def _retarget(
     lpf_alpha: float,
     inv_unit2: float,
     n_iters: int,
+    n_iters_cold: int,
     tol: float,
-    max_step: float,
-    restart: int,
+    restart_ratio: float,
     # In:
     human_in: wp.array3d(dtype=wp.vec3),
     # Data in and out (streaming state, read then updated):
@@ -355,6 +379,7 @@ def _retarget(
     solution_out: wp.array2d(dtype=float),
     filtered_out: wp.array2d(dtype=float),
     started_out: wp.array(dtype=int),
+    prev_cost_out: wp.array(dtype=float),
     # Scratch:
     trial_out: wp.array2d(dtype=float),
     xpos_out: wp.array2d(dtype=wp.vec3),
@@ -369,6 +394,7 @@ def _retarget(
     grad_out: wp.array2d(dtype=wp.float64),
     chol_out: wp.array3d(dtype=wp.float64),
     step_out: wp.array2d(dtype=wp.float64),
+    held_out: wp.array2d(dtype=int),
     best_out: wp.array2d(dtype=float),
     # Out:
     qpos_out: wp.array3d(dtype=float),
@@ -410,23 +436,25 @@ def _retarget(
         if started_out[worldid] == 0:
             for j in range(nq):
                 solution_out[worldid, j] = wp.clamp(0.0, jnt_lo[j], jnt_hi[j])
+        budget = wp.where(started_out[worldid] == 0, n_iters_cold, n_iters)
         c = _solve(worldid, body_parent, body_pos, body_quat, body_jnt, jnt_axis, jnt_pos,
                    jnt_lo, jnt_hi, point_body, point_offset, point_jnt, vec_origin, vec_task,
-                   gamma, inv_unit2, n_iters, tol, max_step, weight_out, target_out,
+                   gamma, inv_unit2, budget, tol, weight_out, target_out,
                    solution_out, trial_out, xpos_out, xquat_out, jaxis_out, janchor_out,
-                   point_out, jac_out, hess_out, grad_out, chol_out, step_out)  # fmt: skip
-        if restart != 0 and started_out[worldid] != 0:
-            # Also solve from the open hand and keep the lower cost: recovers from a basin
-            # the warm start fell into after a jump of the tracked hand.
+                   point_out, jac_out, hess_out, grad_out, chol_out, step_out, held_out)  # fmt: skip
+        jump = c > restart_ratio * prev_cost_out[worldid]
+        if restart_ratio > 0.0 and started_out[worldid] != 0 and jump:
+            # The cost jumped: the warm start may have followed the tracked hand into
+            # another basin. Solve again from the open hand and keep the lower cost.
             for j in range(nq):
                 best_out[worldid, j] = solution_out[worldid, j]
                 solution_out[worldid, j] = wp.clamp(0.0, jnt_lo[j], jnt_hi[j])
             c0 = _solve(worldid, body_parent, body_pos, body_quat, body_jnt, jnt_axis, jnt_pos,
                         jnt_lo, jnt_hi, point_body, point_offset, point_jnt, vec_origin,
-                        vec_task, gamma, inv_unit2, n_iters, tol, max_step, weight_out,
+                        vec_task, gamma, inv_unit2, n_iters_cold, tol, weight_out,
                         target_out, solution_out, trial_out, xpos_out, xquat_out, jaxis_out,
                         janchor_out, point_out, jac_out, hess_out, grad_out, chol_out,
-                        step_out)  # fmt: skip
+                        step_out, held_out)  # fmt: skip
             if c0 < c:
                 c = c0
             else:
@@ -442,6 +470,7 @@ def _retarget(
             qpos_out[worldid, frame, j] = y
             raw_out[worldid, frame, j] = x
         started_out[worldid] = 1
+        prev_cost_out[worldid] = c
         cost_out[worldid, frame] = c
         for i in range(point_body.shape[0]):
             proj_out[worldid, frame, i] = projected_out[worldid, i]
@@ -497,6 +526,7 @@ class DexPilot:
                 wp.zeros((batch, nq), dtype=float),
                 wp.zeros((batch, nq), dtype=float),
                 wp.zeros(batch, dtype=int),
+                wp.zeros(batch, dtype=float),
             ]
             self._scratch = [
                 wp.zeros((batch, nq), dtype=float),
@@ -512,6 +542,7 @@ class DexPilot:
                 wp.zeros((batch, nq), dtype=wp.float64),
                 wp.zeros((batch, nq, nq), dtype=wp.float64),
                 wp.zeros((batch, nq), dtype=wp.float64),
+                wp.zeros((batch, nq), dtype=int),
                 wp.zeros((batch, nq), dtype=float),
             ]
 
@@ -551,7 +582,7 @@ class DexPilot:
                 wp.zeros((self.batch, nframe, self.hand.npoint), dtype=int),
             ]
             constants = [p.beta, p.eta1, p.eta2, p.gamma, p.w_s1, p.w_s2, p.project_dist,
-                         p.escape_dist, p.lpf_alpha, 1.0 / p.length_unit**2, p.n_iters, p.tol, p.max_step, int(p.restart)]  # fmt: skip
+                         p.escape_dist, p.lpf_alpha, 1.0 / p.length_unit**2, p.n_iters, p.n_iters_cold, p.tol, p.restart_ratio]  # fmt: skip
             wp.launch(
                 _retarget,
                 dim=self.batch,

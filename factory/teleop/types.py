@@ -47,10 +47,13 @@ class DexPilotParams:
         length_unit: unit of the fit residuals, m. The paper's gamma balances the fit term
             only with lengths in centimetres: in metres gamma = 2.5e-3 would hold a joint
             at 1 rad against a 10 cm fingertip error.
-        n_iters: at most this many damped Gauss-Newton iterations per frame.
+        n_iters: at most this many damped Gauss-Newton iterations for a warm-started frame.
+        n_iters_cold: at most this many for a solve from the open hand (the first frame
+            and restarts).
         tol: stop iterating when the largest joint step is below this, rad.
-        max_step: trust region of one iteration: the largest joint change, rad.
-        restart: also solve each frame from the open hand and keep the lower cost.
+        restart_ratio: solve a frame again from the open hand (keeping the lower cost)
+            when its warm-started cost exceeds this multiple of the previous frame's, a
+            jump the warm start may not follow; 0 never restarts.
 
     """
 
@@ -64,10 +67,10 @@ class DexPilotParams:
     escape_dist: float = 0.05
     lpf_alpha: float = 0.2
     length_unit: float = 0.01
-    n_iters: int = 30
+    n_iters: int = 50
+    n_iters_cold: int = 100
     tol: float = 1e-6
-    max_step: float = 0.2
-    restart: bool = True
+    restart_ratio: float = 2.0
 
     def __post_init__(self):
         if self.escape_dist < self.project_dist:

@@ -35,7 +35,9 @@ def test_interrupt_exits_130(tmp_path, monkeypatch, capsys):
 
 
 def test_a_stage_whose_plan_breaks_is_named(tmp_path, capsys):
-    text = TOY.replace("needs: [source]", "needs: [source, source]")
+    text = TOY.replace("needs: [source]", "needs: [source, more]") + (
+        "  - id: more\n    uses: toy_source\n"
+    )
     path = write(tmp_path, text)
     assert cli.main(["run", str(path), "-n"]) == 1
     assert capsys.readouterr().err == (

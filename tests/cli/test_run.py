@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import signal
 import time
+from pathlib import Path
 
 from toypipes import HERE, TOY, tree_bytes, write
 
@@ -155,3 +156,41 @@ def test_bad_arguments_exit_2(tmp_path, factory_cli):
         2,
         f"{tmp_path / 'nope.yaml'}: cannot read (no such file or directory)\n",
     )
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_pool_workers_exit_when_the_run_is_killed(tmp_path, factory_cli):
+    path = write(tmp_path, SLOW)
+    proc = factory_cli.popen("run", str(path), "--jobs", "2", pythonpath=PLUGINS)
+    out = tmp_path / "out" / "source"
+    deadline = time.monotonic() + 60
+    while not list(out.glob("*/manifest.json")):
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    workers = _children(proc.pid)
+    assert workers
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while any(map(_running, workers)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [w for w in workers if _running(w)]

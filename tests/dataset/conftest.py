@@ -10,6 +10,7 @@ Other test folders load this file by path (`load_run_helpers`).
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -108,8 +109,18 @@ def make_run(root: Path, nstep: int = NSTEP) -> Path:
         obj_dir = root / "objects" / shard
         obj_dir.mkdir(parents=True)
         mesh.export(obj_dir / "surface.obj")
+        (obj_dir / "pieces").mkdir()
+        mesh.export(obj_dir / "pieces" / "000.obj")  # convex: its own single piece
         (obj_dir / "object.json").write_text(
-            json.dumps({"id": object_id, "scale": scale, "source": "procedural", "mass": 0.1})
+            json.dumps(
+                {
+                    "id": object_id,
+                    "scale": scale,
+                    "source": "procedural",
+                    "mass": 0.1,
+                    "volume": float(mesh.volume),
+                }
+            )
         )
         scene = HandScene(hand, mesh.vertices, mesh.faces)
         n = len(scene.joint_names)
@@ -167,10 +178,25 @@ def make_run(root: Path, nstep: int = NSTEP) -> Path:
     return root
 
 
+def _shared(tmp_path_factory, name: str, build) -> Path:
+    """Build a folder once per pytest session, even when several test folders load this file.
+
+    Each loader gets its own fixture definitions, so the session cache alone would build
+    once per folder; the marker file under the session's base temp folder shares the result.
+    """
+    folder = tmp_path_factory.getbasetemp() / name
+    if not (folder / ".done").exists():
+        shutil.rmtree(folder, ignore_errors=True)
+        folder.mkdir()
+        build(folder)
+        (folder / ".done").touch()
+    return folder
+
+
 @pytest.fixture(scope="session")
 def run_dir(tmp_path_factory) -> Path:
     """A run's upstream shards (objects, grasps, validate, trajectories), made once."""
-    return make_run(tmp_path_factory.mktemp("run"))
+    return _shared(tmp_path_factory, "shared-run", make_run)
 
 
 @pytest.fixture(scope="session")
@@ -183,7 +209,7 @@ def hand_spec():
     return leap_spec()
 
 
-def export_run(run: Path, out: Path, max_file_bytes: int = 1_500_000, **options) -> dict:
+def export_run(run: Path, out: Path, max_file_bytes: int = 600_000, **options) -> dict:
     """Export a `make_run` folder with the dataset package; return the manifest."""
     from factory import dataset
     from factory.dataset.grasp_export import GraspShard
@@ -193,7 +219,9 @@ def export_run(run: Path, out: Path, max_file_bytes: int = 1_500_000, **options)
         out,
         [dataset.TrajectoryShard(s, run / "trajectories" / s, run / "objects" / s) for s in shards],
         [
-            GraspShard(s, run / "grasps" / s / "grasps.npz", run / "validate" / s / "validation.npz")
+            GraspShard(
+                s, run / "grasps" / s / "grasps.npz", run / "validate" / s / "validation.npz"
+            )
             for s in shards
         ],
         dataset.ExportOptions(
@@ -212,16 +240,13 @@ def export_run(run: Path, out: Path, max_file_bytes: int = 1_500_000, **options)
 @pytest.fixture(scope="session")
 def dataset_dir(run_dir, tmp_path_factory) -> Path:
     """`run_dir` exported into a dataset folder of several MCAP files (read-only in tests)."""
-    out = tmp_path_factory.mktemp("dataset") / "ds"
-    export_run(run_dir, out)
-    return out
+    root = _shared(tmp_path_factory, "shared-dataset", lambda f: export_run(run_dir, f / "ds"))
+    return root / "ds"
 
 
 @pytest.fixture
 def dataset_copy(dataset_dir, tmp_path) -> Path:
     """A private copy of the dataset, for tests that damage files."""
-    import shutil
-
     return Path(shutil.copytree(dataset_dir, tmp_path / "ds"))
 
 

@@ -63,6 +63,13 @@ def test_episode_metadata_is_recorded(dataset_dir):
     assert any(name.startswith(topics.ATTACH_OBJECT_PREFIX) for name in attachments)
 
 
+class _JsonDecoders:
+    """Decoder factory for the JSON channels (mcap ships none)."""
+
+    def decoder_for(self, message_encoding, schema):
+        return json.loads if message_encoding == "json" else None
+
+
 def test_files_are_bounded_and_every_file_reads_with_mcap(dataset_dir):
     from mcap_protobuf.decoder import DecoderFactory
 
@@ -73,7 +80,9 @@ def test_files_are_bounded_and_every_file_reads_with_mcap(dataset_dir):
     for entry in record["files"]:
         path = dataset_dir / entry["name"]
         with open(path, "rb") as f:
-            reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
+            reader = make_reader(
+                f, validate_crcs=True, decoder_factories=[DecoderFactory(), _JsonDecoders()]
+            )
             summary = reader.get_summary()
             assert summary.chunk_indexes, "chunked"
             assert all(c.compression == "zstd" for c in summary.chunk_indexes)
@@ -82,12 +91,14 @@ def test_files_are_bounded_and_every_file_reads_with_mcap(dataset_dir):
     sizes = [e["bytes"] for e in record["files"]]
     # A file closes after the episode that crosses the bound: at most one episode over it.
     one_episode = max(sizes)
-    assert all(s <= 1_500_000 + one_episode for s in sizes)
+    assert all(s <= 600_000 + one_episode for s in sizes)
 
 
 def _fields(descriptor):
-    return {f.name: (f.number, f.type, f.message_type.full_name if f.message_type else "")
-            for f in descriptor.fields}
+    return {
+        f.name: (f.number, f.type, f.message_type.full_name if f.message_type else "")
+        for f in descriptor.fields
+    }
 
 
 def _compare(ours, theirs, seen):
@@ -187,7 +198,7 @@ def test_scene_has_link_meshes_object_mesh_and_contacts(dataset_dir, hand_spec):
 
     path = sorted(dataset_dir.glob("*.mcap"))[0]
     model = hand_spec.compile()
-    (_, _, hand_msg), = list(_messages(path, topics.HAND_SCENE))
+    ((_, _, hand_msg),) = list(_messages(path, topics.HAND_SCENE))
     hand = SceneUpdate.FromString(hand_msg.data)
     frames = {e.frame_id for e in hand.entities}
     assert frames == {model.body(i).name for i in range(1, model.nbody)}
@@ -195,9 +206,7 @@ def test_scene_has_link_meshes_object_mesh_and_contacts(dataset_dir, hand_spec):
         assert entity.frame_locked and entity.models
         for model_primitive in entity.models:
             assert model_primitive.media_type == "model/stl"
-            mesh = trimesh.load(
-                trimesh.util.wrap_as_stream(model_primitive.data), file_type="stl"
-            )
+            mesh = trimesh.load(trimesh.util.wrap_as_stream(model_primitive.data), file_type="stl")
             assert len(mesh.faces) > 0
             assert np.abs(mesh.vertices).max() < 0.2  # in the link frame, metres
     objects = [SceneUpdate.FromString(m.data) for _, _, m in _messages(path, topics.SCENE)]

@@ -22,3 +22,9 @@ def test_l_shape_splits_into_convex_pieces_repeatably():
     again = decompose(unit, FAST_COACD)
     assert len(again) == len(pieces)
     assert all(np.array_equal(a.vertices, b.vertices) for a, b in zip(pieces, again, strict=True))
+
+
+def test_convex_mesh_is_its_own_hull(box):
+    pieces = decompose(box, FAST_COACD)
+    assert len(pieces) == 1
+    assert np.isclose(trimesh.Trimesh(pieces[0].vertices, pieces[0].faces).volume, 1.0)

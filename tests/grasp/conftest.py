@@ -14,3 +14,10 @@ def random_contacts(rng: np.random.Generator, ngrasp: int, ncontact: int):
     v = rng.normal(size=(ngrasp, ncontact, 3))
     v /= np.linalg.norm(v, axis=-1, keepdims=True)
     return v.astype(np.float32), (-v).astype(np.float32)
+
+
+@pytest.fixture(scope="session")
+def leap():
+    from factory.hands import load_hand
+
+    return load_hand("leap")

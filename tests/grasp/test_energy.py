@@ -39,9 +39,11 @@ class _Setup:
         pts = wp.array(c, dtype=wp.vec3)
         probe(self.ids, pts, 0.01, self.d, self.p, self.g, self.n, self.J)
         if solve:
-            self.fc.solve(pts, self.n, self.centre, self.length)
+            self.fc.solve(pts, self.d, self.n, self.centre, self.length)
         self.grad.zero_()
-        self.fc.evaluate(pts, self.n, self.J, self.centre, self.length, 1.0, self.grad)
+        self.fc.evaluate(
+            pts, self.d, self.g, self.n, self.J, self.centre, self.length, 1.0, self.grad
+        )
         return self.fc.energy.numpy().astype(np.float64), self.grad.numpy().astype(np.float64)
 
 

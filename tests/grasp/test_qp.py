@@ -46,23 +46,6 @@ def _clarabel(layout, G, t):
     return x, 0.5 * x @ P @ x
 
 
-def test_grasp_matrix_maps_forces_to_wrenches():
-    rng = np.random.default_rng(0)
-    pos, normal = random_contacts(rng, 3, 4)
-    G = _grasp_matrices(pos, normal).numpy()
-    f = rng.normal(size=(3, 12))
-    w = np.einsum("brc,bc->br", G, f)
-    # force part: the columns of each contact are an orthonormal frame with the normal first
-    for b in range(3):
-        for i in range(4):
-            frame = G[b, :3, 3 * i : 3 * i + 3]
-            np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-5)
-            np.testing.assert_allclose(frame[:, 0], normal[b, i], atol=1e-6)
-        F = (G[b, :3].reshape(3, 4, 3) * f[b].reshape(4, 3)[None]).sum(-1).T  # (m, 3)
-        np.testing.assert_allclose(w[b, :3], F.sum(0), atol=1e-5)
-        np.testing.assert_allclose(w[b, 3:], np.cross(pos[b], F).sum(0), atol=1e-5)
-
-
 def test_batched_qp_matches_clarabel():
     rng = np.random.default_rng(1)
     B, m = 8, 4
@@ -77,7 +60,7 @@ def test_batched_qp_matches_clarabel():
     for b in range(B):
         for j in range(6):
             xr, vr = _clarabel(layout, Gh[b], t[j])
-            xa = x[6 * b + j].astype(np.float64)
+            xa = x[:, 6 * b + j].astype(np.float64)
             A = np.hstack([Gh[b], -t[j][:, None]])
             va = 0.5 * xa @ (2.0 * (A.T @ A + np.diag(layout.reg))) @ xa
             assert abs(va - vr) < TOL, (b, j, va, vr)

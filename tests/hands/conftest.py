@@ -1,6 +1,9 @@
 """Shared fixtures: loaded packs (session scope, Warp modules compile once) and a tiny hand."""
 
-from __future__ import annotations
+import os
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")  # offscreen previews; before mujoco is imported
+
 
 from pathlib import Path
 
@@ -90,3 +93,9 @@ def pinch_dir(tmp_path: Path) -> Path:
     (tmp_path / "pinch.xml").write_text(TWO_FINGER_MJCF)
     (tmp_path / "pinch.yaml").write_text(TWO_FINGER_PACK)
     return tmp_path
+
+
+@pytest.fixture
+def pinch_text() -> str:
+    """The two-finger pack YAML text (its MJCF path is `pinch.xml`)."""
+    return TWO_FINGER_PACK

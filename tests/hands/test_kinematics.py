@@ -8,20 +8,11 @@ import pytest
 import warp as wp
 
 from factory.hands import HandKinematics, hand_spec, load_hand, wxyz_to_xyzw, xyzw_to_wxyz
+from factory.hands.check import random_qpos
 
 POS_TOL = 1e-5  # m, the issue's bar
 QUAT_TOL = 1e-5
 NSAMPLE = 8
-
-
-def random_qpos(model, rng: np.random.Generator, count: int) -> np.ndarray:
-    qpos = np.zeros((count, model.nq))
-    qpos[:, :3] = rng.normal(scale=0.2, size=(count, 3))
-    quat = rng.normal(size=(count, 4))
-    qpos[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-    low, high = model.jnt_range.T
-    qpos[:, 7:] = rng.uniform(low, high, size=(count, model.njnt))
-    return qpos
 
 
 def mujoco_poses(pack, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -39,7 +30,7 @@ def mujoco_poses(pack, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("name", ["leap", "shadow", "allegro"])
 def test_forward_matches_mujoco(name, request):
     pack = request.getfixturevalue(name)
-    qpos = random_qpos(pack.model, np.random.default_rng(1), NSAMPLE)
+    qpos = random_qpos(pack, np.random.default_rng(1), NSAMPLE)
     kin = HandKinematics(pack.model, device="cpu")
     q = wp.array(qpos.astype(np.float32), dtype=float)
     xpos_out = wp.full((NSAMPLE, pack.model.nbody), wp.vec3(np.inf, np.inf, np.inf), dtype=wp.vec3)
@@ -63,7 +54,7 @@ def test_forward_ignores_root_file_pose(leap):
 def test_pinch_hand_with_slide_and_two_joints_per_body(pinch_dir):
     pack = load_hand(pinch_dir / "pinch.yaml")
     assert pack.joint_names == ("left_j1", "left_j2", "left_slide", "right_j1", "right_j2")
-    qpos = random_qpos(pack.model, np.random.default_rng(2), 4)
+    qpos = random_qpos(pack, np.random.default_rng(2), 4)
     xpos, xquat = HandKinematics(pack.model).forward_numpy(qpos)
     ref_pos, ref_quat = mujoco_poses(pack, qpos)
     np.testing.assert_allclose(xpos, ref_pos, atol=POS_TOL, rtol=0)
@@ -72,7 +63,7 @@ def test_pinch_hand_with_slide_and_two_joints_per_body(pinch_dir):
 
 def test_transform_points_shared_and_batched(leap):
     model = leap.model
-    qpos = random_qpos(model, np.random.default_rng(3), 3)
+    qpos = random_qpos(leap, np.random.default_rng(3), 3)
     kin = HandKinematics(model)
     xpos, xquat = kin.forward(wp.array(qpos.astype(np.float32), dtype=float))
     shared = kin.transform_points(xpos, xquat, model.contact_bodyid, model.contact_pos).numpy()
@@ -96,7 +87,7 @@ def test_tape_gradient_matches_finite_differences(leap):
     """d(sum w . world contact points)/d qpos from wp.Tape vs central differences on MuJoCo."""
     model = leap.model
     rng = np.random.default_rng(4)
-    qpos = random_qpos(model, rng, 2)
+    qpos = random_qpos(leap, rng, 2)
     weights = rng.normal(size=(2, model.ncontact, 3))
     kin = HandKinematics(model)
     q = wp.array(qpos.astype(np.float32), dtype=float, requires_grad=True)
@@ -104,7 +95,9 @@ def test_tape_gradient_matches_finite_differences(leap):
     loss = wp.zeros(1, dtype=float, requires_grad=True)
 
     @wp.kernel
-    def dot_sum(a: wp.array2d(dtype=wp.vec3), b: wp.array2d(dtype=wp.vec3), out: wp.array(dtype=float)):
+    def dot_sum(
+        a: wp.array2d(dtype=wp.vec3), b: wp.array2d(dtype=wp.vec3), out: wp.array(dtype=float)
+    ):
         i, j = wp.tid()
         wp.atomic_add(out, 0, wp.dot(a[i, j], b[i, j]))
 
@@ -150,3 +143,9 @@ def test_forward_rejects_wrong_qpos_shape(leap):
     kin = HandKinematics(leap.model)
     with pytest.raises(ValueError, match=r"qpos has shape \(2, 22\) \(expected \(B, 23\)\)"):
         kin.forward(wp.zeros((2, 22), dtype=float))
+
+
+def test_forward_rejects_float64_qpos(leap):
+    kin = HandKinematics(leap.model)
+    with pytest.raises(ValueError, match=r"^qpos has dtype float64 \(expected float32\)$"):
+        kin.forward(wp.zeros((2, 23), dtype=wp.float64))

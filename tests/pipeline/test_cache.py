@@ -2,24 +2,11 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
+from toypipes import INGREDIENTS
 
 from factory.errors import FactoryError
-from factory.pipeline import keys
 from factory.pipeline.cache import Store
-
-INGREDIENTS = {
-    "stage": "toy",
-    "version": "1",
-    "code": {"m": "0"},
-    "params": {"a": 1},
-    "inputs": {},
-    "files": {"x.obj": "abc"},
-    "meta": {},
-    "packages": {"numpy": "2"},
-}
 
 
 def commit(store: Store, text: str) -> dict:
@@ -76,43 +63,3 @@ def test_reserved_names_are_refused(tmp_path):
         "export[all]: the stage wrote manifest.json, which the engine reserves"
         " (expected any other name)"
     )
-
-
-def test_key_is_canonical_and_ignores_file_paths():
-    key = keys.key_of(INGREDIENTS)
-    shuffled = json.loads(json.dumps(dict(reversed(list(INGREDIENTS.items())))))
-    assert keys.key_of(shuffled) == key
-    moved = dict(INGREDIENTS, files={"elsewhere/x.obj": "abc"})
-    assert keys.key_of(moved) == key
-    assert keys.key_of(dict(INGREDIENTS, params={"a": 2})) != key
-
-
-def test_reasons_name_each_changed_ingredient():
-    new = dict(
-        INGREDIENTS,
-        version="2",
-        code={"m": "1"},
-        params={"a": 1, "nested": {"b": 2}},
-        inputs={"up[x]": "k2"},
-        files={"x.obj": "def"},
-        packages={"numpy": "3"},
-    )
-    old = dict(INGREDIENTS, params={"a": 1, "nested": {"b": 1}}, inputs={"up[x]": "k1"})
-    assert keys.reasons("grasps", old, new) == [
-        "version 1 -> 2",
-        "code of m changed",
-        "param grasps.nested.b changed",
-        "input up[x] changed",
-        "file x.obj changed",
-        "package numpy changed",
-    ]
-    assert keys.reasons("grasps", {"old": 1}, new) == ["key changed"]
-
-
-def test_package_versions_do_not_import_packages():
-    import sys
-
-    versions = keys.package_versions()
-    assert set(versions) == set(keys.RESULT_PACKAGES)
-    assert versions["numpy"]
-    assert "torch" not in sys.modules or versions["torch"]

@@ -144,7 +144,7 @@ def test_until_and_from_select_stages(branched, tmp_path):
     ]
 
 
-def test_corrupted_shard_is_reported_and_recomputed(branched, tmp_path):
+def test_corrupted_shard_is_reported_and_recomputed(branched, tmp_path, caplog):
     target = tmp_path / "out" / "source" / "s001" / "values.json"
     good = target.read_bytes()
     target.write_bytes(good + b" ")
@@ -154,7 +154,9 @@ def test_corrupted_shard_is_reported_and_recomputed(branched, tmp_path):
     assert states(branched, verify=True) == {
         "source[s001]": ("stale", ["corrupted: file values.json sha256"])
     }
-    build(branched, selection=Selection(verify=True))
+    with caplog.at_level(logging.WARNING):
+        build(branched, selection=Selection(verify=True))
+    assert caplog.messages == ["source[s001]: corrupted: file values.json sha256; recomputing it"]
     assert target.read_bytes() == good
     (tmp_path / "out" / "plus" / "s003" / "manifest.json").write_text("{")
     assert states(branched) == {"plus[s003]": ("stale", ["corrupted: manifest"])}
@@ -221,3 +223,13 @@ def test_results_do_not_depend_on_jobs_or_batching(write_pipeline, tmp_path):
         for s in ("s000", "s001")
     }
     assert len(seeds) == 2
+
+
+def test_from_runs_a_stage_and_its_downstream_on_cached_inputs(branched, tmp_path):
+    found = states(branched, ["plus.add=5", "other.add=5"], start="plus")
+    planned = plan(load(branched, ["plus.add=5", "other.add=5"]), Selection(start="plus"))
+    assert [s.id for s in planned.stages if s.selected] == ["plus", "total"]
+    assert len(found) == 9
+    build(branched, ["plus.add=5", "other.add=5"], Selection(start="plus"))
+    left = states(branched, ["plus.add=5", "other.add=5"])
+    assert set(left) == {f"other[s00{i}]" for i in range(4)}

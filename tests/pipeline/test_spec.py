@@ -104,6 +104,11 @@ def test_every_error_is_collected_in_document_order(tmp_path, monkeypatch):
             " (No module named 'no_such_plugin')",
         ),
         (
+            "name: toy\nplugins: [toystages]\nstages:\n  - {id: a, uses: toy_source}\n"
+            "  - {id: b, uses: toy_map, needs: [a, a]}\n",
+            "bad.yaml:5:39: stages[b].needs[1]: duplicate 'a' (expected each upstream stage once)",
+        ),
+        (
             "name: toy\nstages: []\n",
             "bad.yaml:2:1: stages: got [] (expected non-empty list of stages)",
         ),

@@ -39,3 +39,16 @@ def tree_bytes(root: Path) -> dict[str, bytes]:
         for p in sorted(root.rglob("*"))
         if p.is_file() and p.name not in ("timing.json", "run.json", ".lock")
     }
+
+
+# Key ingredients of a made-up shard, for the store and key tests.
+INGREDIENTS = {
+    "stage": "toy",
+    "version": "1",
+    "code": {"m": "0"},
+    "params": {"a": 1},
+    "inputs": {},
+    "files": {"x.obj": "abc"},
+    "meta": {},
+    "packages": {"numpy": "2"},
+}

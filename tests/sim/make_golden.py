@@ -55,9 +55,14 @@ def main() -> None:
         grasps = close_hand(scene, hand, roots, OPEN, CLOSED)
     ARTIFACT.parent.mkdir(parents=True, exist_ok=True)
     for path, rows in ((ARTIFACT, slice(0, 1)), (AGREEMENT, slice(0, 8))):
-        np.savez(path, pregrasp=grasps.pregrasp[rows], grasp=grasps.grasp[rows],
-                 squeeze=grasps.squeeze[rows], joint_names=np.array(grasps.joint_names),
-                 box_size=BOX_SIZE)
+        np.savez(
+            path,
+            pregrasp=grasps.pregrasp[rows],
+            grasp=grasps.grasp[rows],
+            squeeze=grasps.squeeze[rows],
+            joint_names=np.array(grasps.joint_names),
+            box_size=BOX_SIZE,
+        )
         print(f"wrote {path}")
 
 

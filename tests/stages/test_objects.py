@@ -203,3 +203,20 @@ def test_engine_run_then_objects_cli(tmp_path: Path, capsys):
         ],
     }
     assert shown.startswith("box_000@0.080  (procedural:box_000, Apache-2.0")
+
+
+def test_objects_list_sources(capsys):
+    from factory.cli import main
+
+    assert main(["objects", "list", "procedural:2", "household:[mug]", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["id"], r["kind"]) for r in rows] == [
+        ("box_000", "procedural"),
+        ("box_001", "procedural"),
+        ("mug", "household"),
+    ]
+    assert main(["objects", "list", "household:[mugg]"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "objects list: unknown household object 'mugg' (expected one of airplane, alarmclock, "
+        "apple, banana, binoculars, bowl, ...; did you mean 'mug'?)"
+    )

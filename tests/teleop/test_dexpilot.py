@@ -10,21 +10,24 @@ COST_TOL = 1e-4  # absolute slack on the DexPilot cost against SLSQP
 NO_PINCH = DexPilotParams(project_dist=0.0, lpf_alpha=1.0)
 
 
-def _sequences(hand, nseq, nframe, seed=0, spread=0.5):
-    """Robot joint paths between random poses and the human points they give (no noise)."""
+def _sequences(hand, nseq, nframe, seed=0, reach=0.6):
+    """Minimum-jerk joint paths from near the open hand to random poses and the human points
+    they give (no noise): what a tracked hand closing on an object looks like."""
     rng = np.random.default_rng(seed)
     lo, hi = hand.jnt_range.T
-    q0, q1 = (rng.uniform(lo, hi, (nseq, hand.nq)) * spread for _ in range(2))
-    s = np.linspace(0.0, 1.0, nframe)[None, :, None]
-    q = q0[:, None] * (1 - s) + q1[:, None] * s  # (B, T, nq)
+    start = np.clip(0.1, lo, hi)
+    goal = lo + (hi - lo) * rng.uniform(0.15, reach, (nseq, hand.nq))
+    s = np.linspace(0.0, 1.0, nframe)
+    s = (10 * s**3 - 15 * s**4 + 6 * s**5)[None, :, None]
+    q = start * (1 - s) + goal[:, None] * s  # (B, T, nq)
     pts = forward_points(hand, q.reshape(-1, hand.nq)).reshape(nseq, nframe, hand.npoint, 3)
     human = (pts - pts[:, :, :1]) @ hand.operator_rot / 1.6
     return q, pts, human
 
 
 def test_round_trip_reproduces_fingertips(leap):
-    _, pts, human = _sequences(leap, nseq=6, nframe=8)
-    result = DexPilot(leap, 6, NO_PINCH).retarget(human)
+    _, pts, human = _sequences(leap, nseq=8, nframe=20)
+    result = DexPilot(leap, 8, NO_PINCH).retarget(human)
     got = forward_points(leap, result.raw.reshape(-1, leap.nq)).reshape(pts.shape)
     err = np.linalg.norm(got - pts, axis=-1)
     assert err.max() < ROUND_TRIP_TOL
@@ -41,7 +44,7 @@ def test_matches_slsqp_on_the_same_cost(leap):
 
 
 def test_pinch_projection_engages_and_releases_with_hysteresis(leap):
-    _, _, human = _sequences(leap, nseq=1, nframe=1, spread=0.2)
+    _, _, human = _sequences(leap, nseq=1, nframe=1, reach=0.3)
     thumb = 1 + leap.fingers.index("thumb")
     index = 1 + leap.fingers.index("index")
     gaps = np.array([0.06, 0.04, 0.02, 0.01, 0.04, 0.045, 0.06, 0.04])

@@ -1,0 +1,298 @@
+"""Stage `trajectories`: teleop-style episodes, or retargeted human recordings.
+
+`mode: synthesize` (default) makes one shard per grasps shard `<object_id>@<scale>`,
+reading that shard of the grasps, validate and objects stages: every validated grasp
+becomes an operator-style episode (wrist motion, DexPilot-retargeted fingers, MuJoCo
+rollout with tactile and camera recordings, lift verdict). `mode: retarget` makes one
+shard per recording file matched by `recordings` (21-point human keypoint `.npz`) and
+retargets it to the hand, without physics.
+
+Files per shard (DESIGN.md artifact table): `episodes/NNNN.npz` with per step `t` (T,),
+`action` (T, 7 + njnt) wrist target then joint targets, `qpos` (T, 7 + njnt),
+`qvel` (T, 6 + njnt), `wrist_pose` (T, 7), `object_pose` (T, 7), `tactile`
+(T, nfinger, H, W, 3), `rgb_<cam>` (T, h, w, 3) uint8 (`depth_<cam>` (T, h, w) m),
+`phase` (T,) operator phase, `joint_names`; and `episodes.json` with `episodes` (per
+written episode `index`, `grasp_id`, `task`, `success`, `fail_reason`, `length_s`,
+`finger_names`, `init_qpos`, the scene state a replay starts from), `dropped` (failed
+episodes not written: grasp id and fail reason), `attempted`, `succeeded` and
+`fail_reasons` counts. Retarget shards hold `t`, `action`, `keypoints`, `joint_names`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from factory.errors import InputError
+from factory.pipeline.stage import RunContext, ShardPlan, Stage, Upstream, register
+
+EPISODES_DIR = "episodes"
+EPISODES_JSON = "episodes.json"
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrajectoriesParams:
+    """Parameters of the trajectories stage.
+
+    Attributes:
+        hand: hand pack name or YAML path.
+        mode: `synthesize` (episodes from validated grasps) or `retarget` (human
+            recordings to the hand).
+        recordings: `retarget` mode: glob of keypoint `.npz` files, relative to the
+            pipeline folder.
+        protocol: physics preset of the rollout (`factory`, `dexgraspbench`).
+        overrides: protocol constant -> value.
+        max_episodes: at most this many episodes per shard (0: one per validated grasp).
+        keep_failed: also write episodes whose lift failed (with their label).
+        control_hz: control and recording rate, Hz.
+        distance: (min, max) operator start distance from the pre-grasp, m.
+        cone_deg: half-angle of the start cone around the approach axis, deg.
+        speed: (min, max) mean approach speed, m/s.
+        tremor: wrist tremor std, m.
+        overshoot_prob: probability of an overshoot and correction.
+        lift_height: lift, m.
+        hold_s: hold after the lift, s.
+        keypoint_noise: tracking noise std of the synthetic human keypoints, m.
+        lpf_alpha: DexPilot low-pass coefficient (1 = no filter).
+        project_dist: DexPilot pinch projection threshold, m (0 = off).
+        escape_dist: DexPilot pinch release distance, m.
+        cameras: cameras to record (`front`, `side`, `top`), at most two.
+        image_size: (height, width) of the images.
+        depth: also record depth.
+        tactile_grid: (H, W) taxels per fingertip.
+    """
+
+    hand: str = "leap"
+    mode: Literal["synthesize", "retarget"] = "synthesize"
+    recordings: str | None = None
+    protocol: str = "factory"
+    overrides: dict[str, Any] = field(default_factory=dict)
+    max_episodes: int = 0
+    keep_failed: bool = False
+    control_hz: float = 30.0
+    distance: tuple[float, float] = (0.10, 0.20)
+    cone_deg: float = 30.0
+    speed: tuple[float, float] = (0.15, 0.35)
+    tremor: float = 0.0005
+    overshoot_prob: float = 0.2
+    lift_height: float = 0.1
+    hold_s: float = 1.0
+    keypoint_noise: float = 0.002
+    lpf_alpha: float = 0.2
+    project_dist: float = 0.03
+    escape_dist: float = 0.05
+    cameras: tuple[str, ...] = ("front",)
+    image_size: tuple[int, int] = (64, 64)
+    depth: bool = False
+    tactile_grid: tuple[int, int] = (4, 4)
+
+    def __post_init__(self):
+        if self.mode == "retarget" and not self.recordings:
+            raise ValueError("recordings: missing (expected a glob of .npz files in retarget mode)")
+        if self.max_episodes < 0:
+            raise ValueError(f"max_episodes: got {self.max_episodes!r} (expected int >= 0)")
+        self.operator()
+        self.dexpilot()
+        self.record()
+
+    def operator(self):
+        """Return the operator motion model these params describe."""
+        from factory.teleop.operator import OperatorParams
+
+        return OperatorParams(
+            control_hz=self.control_hz,
+            distance=self.distance,
+            cone_deg=self.cone_deg,
+            speed=self.speed,
+            tremor=self.tremor,
+            overshoot_prob=self.overshoot_prob,
+            lift_height=self.lift_height,
+            hold_s=self.hold_s,
+        )
+
+    def dexpilot(self):
+        """Return the DexPilot constants these params describe."""
+        from factory.teleop.types import DexPilotParams
+
+        return DexPilotParams(
+            lpf_alpha=self.lpf_alpha, project_dist=self.project_dist, escape_dist=self.escape_dist
+        )
+
+    def record(self):
+        """Return what the rollout records."""
+        from factory.teleop.synthesize import RecordParams
+
+        return RecordParams(
+            cameras=self.cameras,
+            image_size=self.image_size,
+            depth=self.depth,
+            tactile_grid=self.tactile_grid,
+        )
+
+
+@register("trajectories")
+class TrajectoriesStage(Stage):
+    """Synthesise teleop-style episodes from validated grasps (or retarget recordings)."""
+
+    version = "1"
+    Params = TrajectoriesParams
+    code = ("factory.teleop", "factory.sim", "factory.hands")
+    batch = 8
+
+    def plan(self, upstream: Upstream, params: TrajectoriesParams) -> list[ShardPlan]:
+        """Return one shard per grasps shard, or one per recording file."""
+        if params.mode == "retarget":
+            base = Path(getattr(upstream, "pipeline_dir", Path.cwd()))
+            files = sorted(base.glob(params.recordings))
+            if not files:
+                raise InputError(
+                    f"recordings: {params.recordings!r} matches no file in {base} "
+                    "(expected keypoint .npz files)"
+                )
+            return [ShardPlan(name=f.stem, files=(f,), meta={"file": f.name}) for f in files]
+        grasps = upstream.of_type("grasps")
+        validate = upstream.of_type("validate")
+        objects = upstream.of_type("objects")
+        return [
+            ShardPlan(
+                name=name, inputs={grasps.id: (name,), validate.id: (name,), objects.id: (name,)}
+            )
+            for name in grasps.shards
+        ]
+
+    def run(
+        self,
+        shards: list[ShardPlan],
+        upstream: Upstream,
+        params: TrajectoriesParams,
+        ctx: RunContext,
+    ) -> None:
+        """Write each shard's episodes."""
+        from factory.hands import load_hand
+
+        pack = load_hand(params.hand)
+        if params.mode == "retarget":
+            _run_retarget(shards, pack, params, ctx)
+            return
+        for shard in shards:
+            _run_synthesize(shard, pack, upstream, params, ctx)
+
+
+def _run_retarget(shards, pack, params: TrajectoriesParams, ctx: RunContext) -> None:
+    from factory.teleop.recording import load_recording, retarget_recordings
+
+    loaded = [load_recording(shard.files[0]) for shard in shards]
+    actions = retarget_recordings(pack, [k for _, k in loaded], params.dexpilot(), ctx.device)
+    for shard, (t, keypoints), action in zip(shards, loaded, actions, strict=True):
+        out = ctx.out(shard)
+        (out / EPISODES_DIR).mkdir()
+        np.savez(
+            out / EPISODES_DIR / "0000.npz",
+            t=t,
+            action=action,
+            keypoints=keypoints,
+            joint_names=np.array(pack.joint_names),
+        )
+        record = {"episodes": [{"index": 0, "grasp_id": "", "source": shard.meta["file"],
+                                "task": "", "success": True, "fail_reason": "",
+                                "length_s": float(t[-1] - t[0])}]}  # fmt: skip
+        (out / EPISODES_JSON).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+        ctx.progress.advance(1)
+
+
+def _run_synthesize(shard, pack, upstream, params: TrajectoriesParams, ctx: RunContext) -> None:
+    from factory.geometry.shard import read_record
+    from factory.sim import SimObject, get_preset
+    from factory.teleop.keypoints import HumanHandParams
+    from factory.teleop.synthesize import synthesize
+
+    out = ctx.out(shard)
+    (out / EPISODES_DIR).mkdir()
+    folder = upstream.of_type("objects").dir(shard.name)
+    record = read_record(folder)
+    with np.load(upstream.of_type("grasps").dir(shard.name) / "grasps.npz") as z:
+        pregrasp, grasp, squeeze = z["pregrasp"], z["grasp"], z["squeeze"]
+    with np.load(upstream.of_type("validate").dir(shard.name) / "validation.npz") as z:
+        success, contact_dist = z["success"].astype(bool), z["contact_dist"]
+    chosen = np.flatnonzero(success)
+    if params.max_episodes:
+        chosen = chosen[: params.max_episodes]
+    episodes = []
+    if len(chosen) and not record.get("rejected", False):
+        obj = SimObject(
+            id=record["id"],
+            scale=float(record["scale"]),
+            pieces=tuple(folder / p for p in record["files"]["pieces"]),
+        )
+        episodes = synthesize(
+            pack,
+            obj,
+            get_preset(params.protocol, params.overrides),
+            pregrasp[chosen],
+            grasp[chosen],
+            squeeze[chosen],
+            contact_dist[chosen] < 0.005,
+            params.operator(),
+            HumanHandParams(noise_std=params.keypoint_noise),
+            params.dexpilot(),
+            params.record(),
+            ctx.rng(shard),
+            ctx.device,
+        )
+    entries = []
+    finger_names = [f.name for f in pack.spec.fingers]
+    grasp_ids = [f"{shard.name}#{int(i)}" for i in chosen]
+    for episode in episodes:
+        if not (episode.success or params.keep_failed):
+            continue
+        r = episode.recording
+        index = len(entries)
+        np.savez_compressed(
+            out / EPISODES_DIR / f"{index:04d}.npz",
+            t=r.t,
+            action=r.action,
+            qpos=r.qpos,
+            qvel=r.qvel,
+            wrist_pose=r.wrist_pose,
+            object_pose=r.object_pose,
+            tactile=r.tactile,
+            phase=episode.phase,
+            joint_names=np.array(pack.joint_names),
+            **r.images,
+        )
+        entries.append(
+            {
+                "index": index,
+                "grasp_id": grasp_ids[episode.grasp_index],
+                "task": episode.task,
+                "success": episode.success,
+                "fail_reason": episode.fail_reason,
+                "length_s": float(r.t[-1]),
+                "finger_names": finger_names,
+                "init_qpos": [float(v) for v in r.init_qpos],
+            }
+        )
+    summary = {
+        "episodes": entries,
+        "dropped": [
+            {"grasp_id": grasp_ids[e.grasp_index], "fail_reason": e.fail_reason}
+            for e in episodes
+            if not (e.success or params.keep_failed)
+        ],
+        "attempted": len(episodes),
+        "succeeded": sum(e.success for e in episodes),
+        "fail_reasons": _count(e.fail_reason for e in episodes if not e.success),
+    }
+    (out / EPISODES_JSON).write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
+    ctx.progress.advance(max(len(episodes), 1))
+
+
+def _count(values) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for v in values:
+        counts[v] = counts.get(v, 0) + 1
+    return counts

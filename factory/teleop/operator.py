@@ -1,0 +1,241 @@
+"""The operator's wrist motion and finger intent towards a validated grasp.
+
+A teleoperator starts somewhere around the object, brings the wrist to the pre-grasp
+along a minimum-jerk path (Flash & Hogan 1985) at a speed of their own, with a small
+physiological tremor and now and then an overshoot that they correct, closes the hand
+when they arrive (pre-grasp -> grasp -> squeeze), lifts by `lift_height` and holds. The
+finger intent is a joint path between the grasp poses; what reaches the robot is what a
+hand tracker would make of it (`keypoints`, `dexpilot`).
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+
+class Phase(enum.IntEnum):
+    """What the operator is doing at a control step."""
+
+    APPROACH = 0
+    CLOSE = 1  # pre-grasp -> grasp
+    SQUEEZE = 2  # grasp -> squeeze
+    LIFT = 3
+    HOLD = 4
+
+
+@dataclass(frozen=True, kw_only=True)
+class OperatorParams:
+    """The operator's motion model.
+
+    Attributes:
+        control_hz: control (and recording) rate, Hz.
+        distance: (min, max) start distance from the pre-grasp, m.
+        cone_deg: half-angle of the cone around the approach axis starts are drawn on, deg.
+        speed: (min, max) mean approach speed, m/s.
+        orientation_deg: std of the start orientation's deviation from the pre-grasp, deg.
+        tremor: std of the wrist tremor, m (physiological tremor, 8-12 Hz).
+        tremor_hz: centre frequency of the tremor, Hz.
+        overshoot_prob: probability that the approach overshoots and is corrected.
+        overshoot: (min, max) overshoot past the pre-grasp along the approach, m.
+        close_s: duration of the pre-grasp -> grasp closure, s.
+        squeeze_s: duration of the grasp -> squeeze closure, s.
+        lift_height: lift along world +z, m.
+        lift_s: duration of the lift, s.
+        hold_s: duration of the hold, s.
+    """
+
+    control_hz: float = 30.0
+    distance: tuple[float, float] = (0.10, 0.20)
+    cone_deg: float = 30.0
+    speed: tuple[float, float] = (0.15, 0.35)
+    orientation_deg: float = 10.0
+    tremor: float = 0.0005
+    tremor_hz: float = 10.0
+    overshoot_prob: float = 0.2
+    overshoot: tuple[float, float] = (0.005, 0.015)
+    close_s: float = 0.5
+    squeeze_s: float = 0.3
+    lift_height: float = 0.1
+    lift_s: float = 1.0
+    hold_s: float = 1.0
+
+    def __post_init__(self):
+        for name in ("distance", "speed", "overshoot"):
+            lo, hi = getattr(self, name)
+            if not 0.0 <= lo <= hi:
+                raise ValueError(f"{name}: got {[lo, hi]!r} (expected 0 <= min <= max)")
+        if self.control_hz <= 0.0:
+            raise ValueError(f"control_hz: got {self.control_hz!r} (expected > 0)")
+
+
+@dataclass(frozen=True)
+class OperatorTrack:
+    """One operator episode at the control rate.
+
+    Attributes:
+        t: (T,) time, s.
+        wrist_pos: (T, 3) intended wrist (hand root) position, world, m.
+        wrist_quat: (T, 4) intended wrist orientation, wxyz.
+        finger_q: (T, njnt) the finger pose the operator's hand shows, rad.
+        phase: (T,) `Phase` per step.
+    """
+
+    t: np.ndarray
+    wrist_pos: np.ndarray
+    wrist_quat: np.ndarray
+    finger_q: np.ndarray
+    phase: np.ndarray
+
+
+def minimum_jerk(s: np.ndarray) -> np.ndarray:
+    """Return the minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 of normalised time `s`."""
+    s = np.clip(s, 0.0, 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        -1,
+    )
+
+
+def _axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
+    half = 0.5 * np.asarray(angle)[..., None]
+    return np.concatenate([np.cos(half), np.sin(half) * axis], -1)
+
+
+def _rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    w, u = quat[..., :1], quat[..., 1:]
+    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+
+def slerp(a: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Return unit quaternions (wxyz) between `a` and `b` (4,) at fractions `s` (T,)."""
+    a = a / np.linalg.norm(a)
+    b = b / np.linalg.norm(b)
+    dot = float(a @ b)
+    if dot < 0.0:
+        b, dot = -b, -dot
+    theta = np.arccos(min(dot, 1.0))
+    if theta < 1e-6:
+        q = a[None] * (1 - s[:, None]) + b[None] * s[:, None]
+    else:
+        q = (np.sin((1 - s) * theta)[:, None] * a + np.sin(s * theta)[:, None] * b) / np.sin(theta)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def _tremor(n: int, params: OperatorParams, rng: np.random.Generator) -> np.ndarray:
+    """Band-limited (tremor_hz +- 2 Hz) noise of std `params.tremor`, (n, 3)."""
+    if n == 0 or params.tremor == 0.0:
+        return np.zeros((n, 3))
+    spectrum = np.fft.rfft(rng.standard_normal((n, 3)), axis=0)
+    freq = np.fft.rfftfreq(n, d=1.0 / params.control_hz)
+    spectrum[np.abs(freq - params.tremor_hz) > 2.0] = 0.0
+    band = np.fft.irfft(spectrum, n=n, axis=0)
+    std = band.std()
+    return band * (params.tremor / std) if std > 0 else band
+
+
+def operator_track(
+    pregrasp: np.ndarray,
+    grasp: np.ndarray,
+    squeeze: np.ndarray,
+    approach: np.ndarray,
+    params: OperatorParams,
+    rng: np.random.Generator,
+) -> OperatorTrack:
+    """Draw one operator episode towards a grasp.
+
+    Args:
+        pregrasp: (7 + njnt,) pre-grasp hand pose, world.
+        grasp: (7 + njnt,) grasp hand pose.
+        squeeze: (7 + njnt,) squeeze targets.
+        approach: (3,) unit approach direction of the palm at the pre-grasp, world (the
+            hand moves along it towards the object).
+        params: the motion model.
+        rng: random generator.
+
+    Returns:
+        The episode's wrist path, finger intent and phases.
+    """
+    dt = 1.0 / params.control_hz
+    approach = approach / np.linalg.norm(approach)
+    # Start: back along the approach axis, tilted within the cone, distance at random.
+    tilt = np.deg2rad(params.cone_deg) * np.sqrt(rng.uniform())
+    helper = np.array([1.0, 0, 0]) if abs(approach[0]) < 0.9 else np.array([0, 1.0, 0])
+    side = np.cross(approach, helper)
+    side = _rotate(_axis_angle(approach, rng.uniform(0, 2 * np.pi)), side / np.linalg.norm(side))
+    back = _rotate(_axis_angle(side, tilt), -approach)
+    distance = rng.uniform(*params.distance)
+    start_pos = pregrasp[:3] + distance * back
+    wobble = _axis_angle(
+        rng.standard_normal(3), np.deg2rad(params.orientation_deg) * rng.standard_normal()
+    )
+    start_quat = _quat_mul(wobble, pregrasp[3:7])
+
+    speed = rng.uniform(*params.speed)
+    approach_s = max(distance / speed, 4 * dt)
+    n_app = int(np.ceil(approach_s / dt))
+    s = np.arange(1, n_app + 1) / n_app
+    # Human speed profiles are skewed: warp time by a random exponent around 1.
+    s_warp = s ** np.exp(0.25 * rng.standard_normal())
+    pos = [start_pos + minimum_jerk(s_warp)[:, None] * (pregrasp[:3] - start_pos)]
+    quat = [slerp(start_quat, pregrasp[3:7], minimum_jerk(s_warp))]
+    if rng.uniform() < params.overshoot_prob:
+        # Overshoot past the pre-grasp along the approach, then correct back.
+        over = pregrasp[:3] + rng.uniform(*params.overshoot) * approach
+        n_fix = max(int(np.ceil(0.3 / dt)), 2)
+        s1 = minimum_jerk(np.arange(1, n_fix + 1) / n_fix)[:, None]
+        pos[0] = start_pos + minimum_jerk(s_warp)[:, None] * (over - start_pos)
+        pos.append(over + s1 * (pregrasp[:3] - over))
+        quat.append(np.repeat(pregrasp[None, 3:7], n_fix, 0))
+    wrist_pos = np.concatenate(pos)
+    wrist_quat = np.concatenate(quat)
+    n_approach = len(wrist_pos)
+    wrist_pos = wrist_pos + _tremor(n_approach, params, rng)
+    finger = [np.repeat(pregrasp[None, 7:], n_approach, 0)]
+    phases = [np.full(n_approach, Phase.APPROACH)]
+
+    def segment(a, b, seconds, phase):
+        n = max(int(np.ceil(seconds / dt)), 1)
+        s = minimum_jerk(np.arange(1, n + 1) / n)
+        return a[:3] + s[:, None] * (b[:3] - a[:3]), slerp(a[3:7], b[3:7], s), \
+            a[None, 7:] + s[:, None] * (b[7:] - a[7:]), np.full(n, phase)  # fmt: skip
+
+    lifted = squeeze.copy()
+    lifted[2] += params.lift_height
+    held = lifted.copy()
+    for a, b, seconds, phase in (
+        (pregrasp, grasp, params.close_s, Phase.CLOSE),
+        (grasp, squeeze, params.squeeze_s, Phase.SQUEEZE),
+        (squeeze, lifted, params.lift_s, Phase.LIFT),
+        (lifted, held, params.hold_s, Phase.HOLD),
+    ):
+        p, q, f, ph = segment(a, b, seconds, phase)
+        wrist_pos = np.concatenate([wrist_pos, p + _tremor(len(p), params, rng)])
+        wrist_quat = np.concatenate([wrist_quat, q])
+        finger.append(f)
+        phases.append(ph)
+    finger_q = np.concatenate(finger)
+    return OperatorTrack(
+        t=dt * np.arange(1, len(wrist_pos) + 1),
+        wrist_pos=wrist_pos,
+        wrist_quat=wrist_quat,
+        finger_q=finger_q,
+        phase=np.concatenate(phases).astype(np.int8),
+    )

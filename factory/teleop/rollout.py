@@ -1,0 +1,360 @@
+"""Physical rollout of a teleop episode in MuJoCo, recorded like a real rig.
+
+The hand root follows a mocap body through the scene's weld (the wrist target), finger
+position actuators track the retargeted joint targets, physics runs at the preset's
+timestep between control steps. Each control step records the action, hand joint state,
+wrist and object poses, a tactile taxel grid per fingertip (normal and shear force from
+the contacts on the fingertip's patch) and low-resolution RGB (optionally depth) from
+one or two cameras rendered offscreen. Gravity is off while the hand approaches and
+closes (the object floats, as in the benchmark) and on from the lift, so a lift only
+succeeds if the grasp carries the object.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from factory.sim.scene import HAND_PREFIX
+from factory.sim.types import Scene
+
+logger = logging.getLogger(__name__)
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass(frozen=True)
+class TactilePatch:
+    """A fingertip taxel grid in the scene.
+
+    Attributes:
+        bodyid: scene body carrying the patch.
+        pos: (3,) patch centre in the body frame, m.
+        rot: (3, 3) patch axes in the body frame (columns x, y, z; z the outward normal).
+        grid: (H, W) taxels, rows along the patch's x, columns along its y.
+        size: (height, width) of the patch along x and y, m.
+    """
+
+    bodyid: int
+    pos: np.ndarray
+    rot: np.ndarray
+    grid: tuple[int, int]
+    size: tuple[float, float]
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraSpec:
+    """A free camera looking at the object's start position.
+
+    Attributes:
+        name: camera name (`front`), the episode key is `rgb_<name>`.
+        azimuth: degrees.
+        elevation: degrees.
+        distance: from the object, m.
+    """
+
+    name: str
+    azimuth: float
+    elevation: float
+    distance: float
+
+
+CAMERAS = {
+    "front": CameraSpec(name="front", azimuth=180.0, elevation=-25.0, distance=0.55),
+    "side": CameraSpec(name="side", azimuth=90.0, elevation=-25.0, distance=0.55),
+    "top": CameraSpec(name="top", azimuth=180.0, elevation=-85.0, distance=0.6),
+}
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What one rollout recorded, per control step.
+
+    Attributes:
+        t: (T,) time, s.
+        action: (T, 7 + njnt) wrist target pose (xyz, quat wxyz) then joint targets.
+        qpos: (T, 7 + njnt) hand pose (root, joints).
+        qvel: (T, 6 + njnt) hand velocity (root linear, angular, joints).
+        wrist_pose: (T, 7) hand root pose, world.
+        object_pose: (T, 7) object pose, world.
+        tactile: (T, nfinger, H, W, 3) per taxel normal, shear x, shear y force, N.
+        images: camera key (`rgb_front`, `depth_front`) -> (T, h, w, 3) uint8 or (T, h, w)
+            float32 m.
+        init_qpos: (nq,) scene qpos the rollout started from (replaying needs it).
+    """
+
+    t: np.ndarray
+    action: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    wrist_pose: np.ndarray
+    object_pose: np.ndarray
+    tactile: np.ndarray
+    images: dict[str, np.ndarray]
+    init_qpos: np.ndarray
+
+
+def tactile_patches(scene: Scene, pack) -> list[TactilePatch]:
+    """Return the pack's fingertip patches in the scene's finger order.
+
+    Raises:
+        ValueError: a patch of the pack names a finger the scene does not have.
+    """
+    patches = []
+    by_finger = {p.finger: p for p in pack.spec.tactile_patches}
+    for name in scene.finger_names:
+        if name not in by_finger:
+            continue
+        spec = by_finger[name]
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(spec.frame.quat, dtype=np.float64))
+        patches.append(
+            TactilePatch(
+                bodyid=scene.model.body(HAND_PREFIX + spec.body).id,
+                pos=np.asarray(spec.frame.pos, dtype=np.float64),
+                rot=rot.reshape(3, 3),
+                grid=tuple(spec.grid),
+                size=tuple(spec.size),
+            )
+        )
+    return patches
+
+
+def read_tactile(
+    model: mujoco.MjModel, data: mujoco.MjData, patches: list[TactilePatch], grid: tuple[int, int]
+) -> np.ndarray:
+    """Return the taxel forces of every patch from the current contacts.
+
+    Each contact on a patch's body whose point falls on the patch adds its force, split
+    bilinearly over the four nearest taxels: the normal component pressing into the pad
+    and the two shear components along the patch axes.
+
+    Args:
+        model: the scene model.
+        data: the scene data after a step.
+        patches: the fingertip patches.
+        grid: (H, W) taxel grid of the output (each patch is resampled to it).
+
+    Returns:
+        (npatch, H, W, 3) normal, shear x, shear y force per taxel, N.
+    """
+    nrow, ncol = grid
+    out = np.zeros((len(patches), nrow, ncol, 3))
+    if data.ncon == 0:
+        return out
+    body_patch = {p.bodyid: i for i, p in enumerate(patches)}
+    force = np.zeros(6)
+    for c in range(data.ncon):
+        contact = data.contact[c]
+        for geom, sign in ((contact.geom1, -1.0), (contact.geom2, 1.0)):
+            patchid = body_patch.get(int(model.geom_bodyid[geom]))
+            if patchid is None:
+                continue
+            patch = patches[patchid]
+            mujoco.mj_contactForce(model, data, c, force)
+            frame = contact.frame.reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
+            on_body = sign * (frame.T @ force[:3])  # force on this geom's body, world
+            body_rot = data.xmat[patch.bodyid].reshape(3, 3)
+            world_rot = body_rot @ patch.rot
+            local = world_rot.T @ (contact.pos - data.xpos[patch.bodyid] - body_rot @ patch.pos)
+            u = (local[0] / patch.size[0] + 0.5) * nrow - 0.5
+            v = (local[1] / patch.size[1] + 0.5) * ncol - 0.5
+            if not (-0.5 <= u <= nrow - 0.5 and -0.5 <= v <= ncol - 0.5):
+                continue
+            f = world_rot.T @ on_body
+            value = np.array([max(-f[2], 0.0), f[0], f[1]])
+            _splat(out[patchid], u, v, value)
+    return out
+
+
+def _splat(grid: np.ndarray, u: float, v: float, value: np.ndarray) -> None:
+    """Add `value` to `grid` (H, W, 3) at fractional cell (u, v), bilinearly."""
+    nrow, ncol = grid.shape[:2]
+    u0, v0 = int(np.floor(u)), int(np.floor(v))
+    du, dv = u - u0, v - v0
+    for i, wu in ((u0, 1 - du), (u0 + 1, du)):
+        for j, wv in ((v0, 1 - dv), (v0 + 1, dv)):
+            if 0 <= i < nrow and 0 <= j < ncol and wu * wv > 0:
+                grid[i, j] += wu * wv * value
+    # Weights that fell off the grid's border go to the nearest border cell.
+    lost = 1.0 - sum(
+        wu * wv
+        for i, wu in ((u0, 1 - du), (u0 + 1, du))
+        for j, wv in ((v0, 1 - dv), (v0 + 1, dv))
+        if 0 <= i < nrow and 0 <= j < ncol
+    )
+    if lost > 1e-12:
+        grid[min(max(round(u), 0), nrow - 1), min(max(round(v), 0), ncol - 1)] += lost * value
+
+
+def rollout(
+    scene: Scene,
+    init_qpos: np.ndarray,
+    action: np.ndarray,
+    gravity_from: int,
+    control_dt: float,
+    patches: list[TactilePatch],
+    tactile_grid: tuple[int, int],
+    cameras: tuple[CameraSpec, ...] = (),
+    image_size: tuple[int, int] = (64, 64),
+    depth: bool = False,
+) -> Recording:
+    """Execute an episode's actions and record it.
+
+    Args:
+        scene: the compiled hand-object scene (`factory.sim.build_scene`).
+        init_qpos: (nq,) initial scene qpos (hand at the first wrist target).
+        action: (T, 7 + njnt) per control step the wrist target pose then joint targets.
+        gravity_from: first control step with gravity on.
+        control_dt: control period, s.
+        patches: fingertip tactile patches.
+        tactile_grid: (H, W) taxels per patch.
+        cameras: cameras to render; none renders nothing.
+        image_size: (height, width) of the images.
+        depth: also render depth maps.
+
+    Returns:
+        The recording.
+    """
+    model = scene.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = init_qpos
+    nsub = max(int(round(control_dt / model.opt.timestep)), 1)
+    mocapid = model.body_mocapid[model.body("mocap").id]
+    root = scene.hand_qposadr[:7]
+    rootid = int(model.jnt_bodyid[_root_joint(model, scene)])
+    dofs = _hand_dofs(model, scene)
+    data.mocap_pos[mocapid] = init_qpos[root[:3]]
+    data.mocap_quat[mocapid] = init_qpos[root[3:7]]
+    saved_gravity = model.opt.gravity.copy()
+    model.opt.gravity[:] = 0.0
+    data.ctrl[:] = scene.ctrl_from_joints @ action[0, 7:]
+    mujoco.mj_forward(model, data)
+    nstep = len(action)
+    rec = {
+        "qpos": np.zeros((nstep, len(scene.hand_qposadr))),
+        "qvel": np.zeros((nstep, len(dofs))),
+        "wrist_pose": np.zeros((nstep, 7)),
+        "object_pose": np.zeros((nstep, 7)),
+        "tactile": np.zeros((nstep, len(patches), *tactile_grid, 3)),
+    }
+    renderer = None
+    if cameras:
+        # Software rendering (OSMesa) pays for every pixel and sample: render at the
+        # image size without multisampling.
+        model.vis.global_.offheight, model.vis.global_.offwidth = image_size
+        model.vis.quality.offsamples = 0
+        renderer = mujoco.Renderer(model, *image_size)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+    images = {f"rgb_{c.name}": np.zeros((nstep, *image_size, 3), np.uint8) for c in cameras}
+    if depth:
+        images |= {f"depth_{c.name}": np.zeros((nstep, *image_size), np.float32) for c in cameras}
+    lookat = data.qpos[scene.object_qposadr : scene.object_qposadr + 3].copy()
+    try:
+        for k in range(nstep):
+            if k == gravity_from:
+                model.opt.gravity[:] = GRAVITY
+            data.mocap_pos[mocapid] = action[k, :3]
+            data.mocap_quat[mocapid] = action[k, 3:7]
+            data.ctrl[:] = scene.ctrl_from_joints @ action[k, 7:]
+            mujoco.mj_step(model, data, nsub)
+            rec["qpos"][k] = data.qpos[scene.hand_qposadr]
+            rec["qvel"][k] = data.qvel[dofs]
+            rec["wrist_pose"][k] = np.concatenate([data.xpos[rootid], data.xquat[rootid]])
+            rec["object_pose"][k] = data.qpos[scene.object_qposadr : scene.object_qposadr + 7]
+            rec["tactile"][k] = read_tactile(model, data, patches, tactile_grid)
+            if renderer is not None:
+                _render(renderer, data, cameras, lookat, depth, images, k)
+    finally:
+        model.opt.gravity[:] = saved_gravity
+        if renderer is not None:
+            renderer.close()
+    return Recording(
+        t=control_dt * np.arange(1, nstep + 1),
+        action=action.copy(),
+        images=images,
+        init_qpos=np.asarray(init_qpos, dtype=np.float64).copy(),
+        **rec,
+    )
+
+
+def _scene_option() -> mujoco.MjvOption:
+    """Draw collision geometry only (visual meshes are group 1), as a cheap low-res camera."""
+    option = mujoco.MjvOption()
+    option.geomgroup[1] = 0
+    return option
+
+
+def _render(renderer, data, cameras, lookat, depth, images, k) -> None:
+    option = _scene_option()
+    for spec in cameras:
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = lookat
+        cam.azimuth, cam.elevation, cam.distance = spec.azimuth, spec.elevation, spec.distance
+        renderer.update_scene(data, camera=cam, scene_option=option)
+        images[f"rgb_{spec.name}"][k] = renderer.render()
+        if depth:
+            renderer.enable_depth_rendering()
+            images[f"depth_{spec.name}"][k] = renderer.render()
+            renderer.disable_depth_rendering()
+
+
+def _root_joint(model: mujoco.MjModel, scene: Scene) -> int:
+    """Return the hand root's free joint (the one at the first hand qpos column)."""
+    return int(np.flatnonzero(model.jnt_qposadr == scene.hand_qposadr[0])[0])
+
+
+def _hand_dofs(model: mujoco.MjModel, scene: Scene) -> np.ndarray:
+    """Return the dof indices of the hand root (6) and joints, in qpos column order."""
+    root = model.jnt_dofadr[_root_joint(model, scene)]
+    joints = [
+        model.jnt_dofadr[j]
+        for j in range(model.njnt)
+        if model.jnt_qposadr[j] in set(scene.hand_qposadr[7:].tolist())
+    ]
+    order = np.argsort([model.jnt_qposadr[model.dof_jntid[d]] for d in joints])
+    return np.concatenate([np.arange(root, root + 6), np.asarray(joints)[order]]).astype(int)
+
+
+def lift_outcome(
+    object_pose: np.ndarray,
+    wrist_pose: np.ndarray,
+    lift_from: int,
+    lift_height: float,
+    max_slip: float = 0.02,
+) -> str:
+    """Judge a lift: `none` (success), `diverged`, `dropped` or `slipped`.
+
+    Success needs the object to rise by at least 80 % of `lift_height` between the start
+    of the lift and the end of the hold, and to stay within `max_slip` of where it sat in
+    the hand's root frame when the lift began.
+
+    Args:
+        object_pose: (T, 7) object poses.
+        wrist_pose: (T, 7) hand root poses.
+        lift_from: first control step of the lift.
+        lift_height: the commanded lift, m.
+        max_slip: allowed object motion relative to the hand, m.
+
+    Returns:
+        The fail reason, `none` for a success.
+    """
+    if not np.all(np.isfinite(object_pose)):
+        return "diverged"
+    rise = object_pose[-1, 2] - object_pose[lift_from, 2]
+    if rise < 0.8 * lift_height:
+        return "dropped"
+
+    def in_hand(k):
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, wrist_pose[k, 3:])
+        return rot.reshape(3, 3).T @ (object_pose[k, :3] - wrist_pose[k, :3])
+
+    if np.linalg.norm(in_hand(len(object_pose) - 1) - in_hand(lift_from)) > max_slip:
+        return "slipped"
+    return "none"

@@ -1,0 +1,200 @@
+"""Teleop-style episodes of one object: operator wrist, retargeted fingers, physical rollout.
+
+For each validated grasp: an operator track towards it (`operator`), the finger intent
+seen as a tracked human hand (`keypoints`), DexPilot joint targets for all the object's
+episodes in one batched solve (`dexpilot`), then the MuJoCo rollout (`rollout`) and a
+lift verdict, with a language instruction (`tasks`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from factory.teleop.dexpilot import DexPilot
+from factory.teleop.hand import retarget_hand
+from factory.teleop.keypoints import HumanHandParams, human_points, humanize, robot_keypoints
+from factory.teleop.operator import OperatorParams, OperatorTrack, Phase, operator_track
+from factory.teleop.rollout import CAMERAS, Recording, lift_outcome, rollout, tactile_patches
+from factory.teleop.slsqp import forward_tree
+from factory.teleop.tasks import grasp_type, instruction
+from factory.teleop.types import DexPilotParams
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordParams:
+    """What a rollout records.
+
+    Attributes:
+        cameras: camera names (`front`, `side`, `top`), at most two; empty renders none.
+        image_size: (height, width) of the images.
+        depth: also record depth maps.
+        tactile_grid: (H, W) taxels per fingertip.
+    """
+
+    cameras: tuple[str, ...] = ("front",)
+    image_size: tuple[int, int] = (64, 64)
+    depth: bool = False
+    tactile_grid: tuple[int, int] = (4, 4)
+
+    def __post_init__(self):
+        unknown = [c for c in self.cameras if c not in CAMERAS]
+        if unknown or len(self.cameras) > 2:
+            raise ValueError(
+                f"cameras: got {list(self.cameras)!r} (expected at most two of "
+                f"{', '.join(CAMERAS)})"
+            )
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One synthesised episode.
+
+    Attributes:
+        grasp_index: index of the grasp in its shard.
+        recording: what the rollout recorded.
+        task: the instruction.
+        fail_reason: `none`, `dropped`, `slipped` or `diverged`.
+        phase: (T,) operator `Phase` per step.
+    """
+
+    grasp_index: int
+    recording: Recording
+    task: str
+    fail_reason: str
+    phase: np.ndarray
+
+    @property
+    def success(self) -> bool:
+        """The object was lifted and held."""
+        return self.fail_reason == "none"
+
+
+def palm_approach(model, qpos: np.ndarray) -> np.ndarray:
+    """Return the palm's approach direction (3,) in the world for a hand pose (7 + njnt,)."""
+    body_quat = np.array(model.body_quat, dtype=np.float64)
+    body_quat[0] = qpos[3:7]
+    body_pos = np.array(model.body_pos, dtype=np.float64)
+    body_pos[0] = 0.0
+    palm = np.asarray(model.palm_pos, dtype=np.float64)
+    points = forward_tree(
+        np.asarray(model.body_parentid),
+        body_pos,
+        body_quat,
+        np.where(model.body_jntnum > 0, model.body_jntadr, -1),
+        np.asarray(model.jnt_axis, dtype=np.float64),
+        np.asarray(model.jnt_pos, dtype=np.float64),
+        np.array([model.palm_bodyid, model.palm_bodyid]),
+        np.stack([palm, palm + np.asarray(model.palm_approach)]),
+        qpos[None, 7:],
+    )[0]
+    direction = points[1] - points[0]
+    return direction / np.linalg.norm(direction)
+
+
+def synthesize(
+    pack,
+    obj,
+    protocol,
+    pregrasp: np.ndarray,
+    grasp: np.ndarray,
+    squeeze: np.ndarray,
+    touching: np.ndarray,
+    operator: OperatorParams,
+    human: HumanHandParams,
+    dexpilot: DexPilotParams,
+    record: RecordParams,
+    rng: np.random.Generator,
+    device: str = "cpu",
+) -> list[Episode]:
+    """Synthesise one episode per grasp of one object.
+
+    Args:
+        pack: the hand pack (`factory.hands.HandPack`).
+        obj: the object (`factory.sim.SimObject`), at the world origin.
+        protocol: the physics preset (`factory.sim.Protocol`); gravity is switched on at
+            the lift whatever it says.
+        pregrasp: (B, 7 + njnt) pre-grasp poses, object frame.
+        grasp: (B, 7 + njnt) grasp poses.
+        squeeze: (B, 7 + njnt) squeeze targets.
+        touching: (B, nfinger) bool, which fingers touch the object at the grasp.
+        operator: the operator's motion model.
+        human: the tracked human hand model.
+        dexpilot: retargeting constants.
+        record: what to record.
+        rng: random generator (episodes are drawn in order from it).
+        device: Warp device of the retargeting solve.
+
+    Returns:
+        The episodes, in grasp order.
+    """
+    from factory.sim import build_scene, sim_hand
+    from factory.sim.scene import initial_qpos
+
+    ngrasp = len(grasp)
+    if ngrasp == 0:
+        return []
+    model = pack.model
+    hand = retarget_hand(model, name=pack.name)
+    approach = np.array([palm_approach(model, p) for p in pregrasp])
+    tracks: list[OperatorTrack] = [
+        operator_track(pregrasp[i], grasp[i], squeeze[i], approach[i], operator, rng)
+        for i in range(ngrasp)
+    ]
+    # One batched DexPilot solve over every episode, shorter ones padded with their last
+    # frame (the padding is solved and dropped).
+    nframe = max(len(t.t) for t in tracks)
+    finger = np.stack(
+        [np.pad(t.finger_q, ((0, nframe - len(t.t)), (0, 0)), mode="edge") for t in tracks]
+    )
+    keypoints = humanize(robot_keypoints(model, finger), human, rng)
+    targets = DexPilot(hand, ngrasp, dexpilot, device=device).retarget(
+        human_points(keypoints, hand)
+    )
+    lo, hi = hand.jnt_range.T
+    joint_targets = np.clip(targets.qpos, lo, hi)
+
+    sim = sim_hand(pack)
+    scene = build_scene(sim, obj, dataclasses.replace(protocol, gravity=True))
+    patches = tactile_patches(scene, pack)
+    cameras = tuple(CAMERAS[c] for c in record.cameras)
+    names = tuple(f.name for f in pack.spec.fingers)
+    episodes = []
+    for i, track in enumerate(tracks):
+        n = len(track.t)
+        action = np.concatenate([track.wrist_pos, track.wrist_quat, joint_targets[i, :n]], axis=1)
+        start = np.concatenate([action[0, :7], action[0, 7:]])
+        qpos0 = initial_qpos(scene, start[None], np.asarray(obj.pose))[0]
+        lift_from = int(np.argmax(track.phase == Phase.LIFT))
+        recording = rollout(
+            scene,
+            qpos0,
+            action,
+            gravity_from=lift_from,
+            control_dt=1.0 / operator.control_hz,
+            patches=patches,
+            tactile_grid=record.tactile_grid,
+            cameras=cameras,
+            image_size=record.image_size,
+            depth=record.depth,
+        )
+        outcome = lift_outcome(
+            recording.object_pose, recording.wrist_pose, lift_from, operator.lift_height
+        )
+        kind = grasp_type(names, touching[i], pack.spec.thumb)
+        episodes.append(
+            Episode(
+                grasp_index=i,
+                recording=recording,
+                task=instruction(obj.id, approach[i], kind, rng),
+                fail_reason=outcome,
+                phase=track.phase,
+            )
+        )
+        logger.debug("episode %s#%d: %d steps, %s", obj.id, i, n, outcome)
+    return episodes

@@ -1,0 +1,92 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from factory.grasp.synthesize import synthesize
+from factory.grasp.types import GraspObject, SynthesisOptions
+
+from .hand_metrics import contact_distance, penetration
+from .meshes import box, sphere
+
+BOX = (0.05, 0.06, 0.08)
+SHORT = SynthesisOptions(n_seeds=3, n_coarse=40, n_pregrasp=10, n_grasp=10, squeeze="wrench")
+
+
+def _object(mesh):
+    half_diag = 0.5 * float(np.linalg.norm(mesh.bounding_box_oriented.extents))
+    return GraspObject(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.zeros(3), half_diag)
+
+
+@pytest.fixture(scope="module")
+def short_run(leap):
+    objs = [_object(sphere(0.04)), _object(box(BOX))]
+    rngs = [np.random.default_rng(0), np.random.default_rng(1)]
+    return synthesize(leap, objs, SHORT, rngs, "cpu"), objs
+
+
+def test_outputs_have_the_artifact_shapes(short_run, leap):
+    results, _ = short_run
+    nq, m = leap.model.nq, leap.model.nfinger
+    for r in results:
+        for name in ("pregrasp", "grasp", "squeeze"):
+            assert getattr(r, name).shape == (3, nq)
+        assert r.contact_pos.shape == r.contact_normal.shape == (3, m, 3)
+        assert r.qp_force.shape == (3, 6, m, 3)
+        assert set(r.energy) == {"fc", "qp", "dist", "pen", "spen"}
+        assert all(e.shape == (3,) and np.all(np.isfinite(e)) for e in r.energy.values())
+        np.testing.assert_array_equal(r.seed_index, np.arange(3))
+
+
+def test_poses_are_valid(short_run, leap):
+    results, _ = short_run
+    lo, hi = leap.model.jnt_range.T
+    for r in results:
+        for q in (r.pregrasp, r.grasp):
+            np.testing.assert_allclose(np.linalg.norm(q[:, 3:7], axis=1), 1.0, atol=1e-5)
+            assert np.all(q[:, 7:] >= lo - 1e-6) and np.all(q[:, 7:] <= hi + 1e-6)
+        np.testing.assert_array_equal(r.squeeze[:, :7], r.grasp[:, :7])
+
+
+def test_qp_forces_satisfy_the_bodex_constraints(short_run):
+    results, _ = short_run
+    for r in results:
+        f = r.qp_force  # (B, 6, m, 3)
+        fn, ft = f[..., 0], np.linalg.norm(f[..., 1:], axis=-1)
+        assert np.all(fn >= 0.01 - 1e-3) and np.all(fn <= 1.0 + 1e-3)
+        assert np.all(ft <= 0.1 * fn / np.cos(np.pi / 8) + 1e-3)  # inside the 8-facet pyramid
+        assert np.all(fn.sum(-1) >= 1.0 - 1e-3)  # all four fingers >= 1
+        assert np.all(fn[..., 3] >= 0.5 - 1e-3)  # thumb >= 0.5
+
+
+def test_wrench_squeeze_presses_fingers_into_the_object(short_run, leap):
+    results, objs = short_run
+    r = results[0]
+    before = contact_distance(leap, ("sphere", 0.04), r.grasp)
+    after = contact_distance(leap, ("sphere", 0.04), r.squeeze)
+    assert np.mean(after <= before + 1e-6) >= 0.75
+
+
+def test_synthesis_is_deterministic(leap):
+    opts = dataclasses.replace(SHORT, n_seeds=2, n_coarse=8, n_pregrasp=3, n_grasp=3)
+    a = synthesize(leap, [_object(sphere(0.04))], opts, [np.random.default_rng(4)], "cpu")[0]
+    b = synthesize(leap, [_object(sphere(0.04))], opts, [np.random.default_rng(4)], "cpu")[0]
+    np.testing.assert_array_equal(a.grasp, b.grasp)
+    np.testing.assert_array_equal(a.qp_force, b.qp_force)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shape", ["sphere", "box"])
+@pytest.mark.parametrize("energy", ["bodex", "dfc"])
+def test_full_schedule_touches_without_penetrating(leap, shape, energy):
+    mesh = sphere(0.04) if shape == "sphere" else box(BOX)
+    exact = ("sphere", 0.04) if shape == "sphere" else ("box", BOX)
+    opts = SynthesisOptions(n_seeds=16, energy=energy)
+    r = synthesize(leap, [_object(mesh)], opts, [np.random.default_rng(7)], "cpu")[0]
+    pen = penetration(leap, exact, r.grasp)
+    dist = contact_distance(leap, exact, r.grasp)
+    print(shape, energy, "pen mm", np.round(pen * 1e3, 2), "dist mm", np.round(dist * 1e3, 1))
+    assert np.mean(pen < 1e-3) >= 0.9
+    assert np.mean(np.median(dist, axis=1) < 2e-3) >= 0.75
+    # the pre-grasp stays off the object
+    assert np.median(contact_distance(leap, exact, r.pregrasp)) > np.median(dist)

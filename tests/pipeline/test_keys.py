@@ -1,0 +1,49 @@
+"""Keys: canonical hashing, reasons from the closed vocabulary, package versions."""
+
+from __future__ import annotations
+
+import json
+
+from toypipes import INGREDIENTS
+
+from factory.pipeline import keys
+
+
+def test_key_is_canonical_and_ignores_file_paths():
+    key = keys.key_of(INGREDIENTS)
+    shuffled = json.loads(json.dumps(dict(reversed(list(INGREDIENTS.items())))))
+    assert keys.key_of(shuffled) == key
+    moved = dict(INGREDIENTS, files={"elsewhere/x.obj": "abc"})
+    assert keys.key_of(moved) == key
+    assert keys.key_of(dict(INGREDIENTS, params={"a": 2})) != key
+
+
+def test_reasons_name_each_changed_ingredient():
+    new = dict(
+        INGREDIENTS,
+        version="2",
+        code={"m": "1"},
+        params={"a": 1, "nested": {"b": 2}},
+        inputs={"up[x]": "k2"},
+        files={"x.obj": "def"},
+        packages={"numpy": "3"},
+    )
+    old = dict(INGREDIENTS, params={"a": 1, "nested": {"b": 1}}, inputs={"up[x]": "k1"})
+    assert keys.reasons("grasps", old, new) == [
+        "version 1 -> 2",
+        "code of m changed",
+        "param grasps.nested.b changed",
+        "input up[x] changed",
+        "file x.obj changed",
+        "package numpy changed",
+    ]
+    assert keys.reasons("grasps", {"old": 1}, new) == ["key changed"]
+
+
+def test_package_versions_do_not_import_packages():
+    import sys
+
+    versions = keys.package_versions()
+    assert set(versions) == set(keys.RESULT_PACKAGES)
+    assert versions["numpy"]
+    assert "torch" not in sys.modules or versions["torch"]

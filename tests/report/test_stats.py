@@ -1,0 +1,106 @@
+"""report/v1 numbers against direct computations on the run's files."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+
+from factory import report
+from factory.report.stats import fvr, grasp_features, roc_auc
+
+
+def _all(run_dir, stage, name, key):
+    return np.concatenate(
+        [np.load(run_dir / stage / s / name)[key] for s in ("ball@0.060", "block@0.080")]
+    )
+
+
+def test_report_is_valid_report_v1(report_data):
+    assert report.violations(report_data.report) == []
+    assert report_data.report["schema"] == "report/v1"
+
+
+def test_counts_and_grasp_quality(report_data, run_dir):
+    r = report_data.report
+    success = _all(run_dir, "validate", "validation.npz", "success")
+    assert r["counts"] == {
+        "objects": 2,
+        "rejected_objects": 0,
+        "grasps": 12,
+        "validated": int(success.sum()),
+        "episodes": 4,
+        "episodes_success": 2,
+    }
+    q = r["quality"]
+    assert q["ssr"] == pytest.approx(success.mean())
+    pen = _all(run_dir, "validate", "validation.npz", "penetration")
+    assert q["penetration_mm_mean"] == pytest.approx(pen.mean() * 1000)
+    dist = _all(run_dir, "validate", "validation.npz", "contact_dist")
+    assert q["contact_distance_mm_mean"] == pytest.approx(dist.mean() * 1000)
+    assert q["contact_consistency_mm_mean"] == pytest.approx(
+        (dist.max(axis=1) - dist.min(axis=1)).mean() * 1000
+    )
+    assert q["object_success_rate"] == 1.0
+    assert set(q["energy_auc"]) == {"fc", "pen"}
+
+
+def test_auc_equals_pairwise_ordering():
+    rng = np.random.default_rng(0)
+    scores = np.round(rng.normal(size=40), 1)  # with ties
+    positive = rng.random(40) < 0.4
+    pairs = [
+        1.0 if a > b else 0.5 if a == b else 0.0
+        for a, b in itertools.product(scores[positive], scores[~positive])
+    ]
+    assert roc_auc(scores, positive) == pytest.approx(np.mean(pairs))
+    assert roc_auc(scores, np.ones(40, bool)) is None
+
+
+def test_fvr_is_cumulative_pca_variance():
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(50, 8)) * np.arange(1, 9)
+    eig = np.sort(np.linalg.eigvalsh(np.cov(x.T)))[::-1]
+    np.testing.assert_allclose(fvr(x), np.cumsum(eig)[:5] / eig.sum(), rtol=1e-10)
+    assert fvr(x[:1]) == []
+
+
+def test_grasp_features_axis_angle():
+    half = np.pi / 4  # 90 degrees about z
+    qpos = np.array([[0.1, 0.2, 0.3, np.cos(half), 0, 0, np.sin(half), 0.5]])
+    np.testing.assert_allclose(grasp_features(qpos), [[0.1, 0.2, 0.3, 0, 0, np.pi / 2, 0.5]])
+
+
+def test_episodes_per_object_and_timing(report_data):
+    r = report_data.report
+    assert r["episodes"]["episode_success_rate"] == 0.5
+    assert r["episodes"]["fail_reasons"] == {"slipped": 2}
+    assert r["episodes"]["mean_length_s"] == pytest.approx(24 * 0.02)
+    assert [row["object"] for row in r["per_object"]] == ["ball", "block"]
+    assert [row["scale"] for row in r["per_scale"]] == [0.06, 0.08]
+    assert r["timing"]["grasps"] == {"wall_s": 10.0, "items": 12, "items_per_s": 1.2}
+    assert r["dataset"]["episodes"] == 4
+
+
+def test_rejected_objects_are_counted(run_inputs, tmp_path):
+    import dataclasses
+
+    folder = tmp_path / "mug@0.080"
+    folder.mkdir()
+    (folder / "object.json").write_text(json.dumps({"id": "mug", "rejected": True}))
+    inputs = dataclasses.replace(run_inputs, objects={**run_inputs.objects, "mug@0.080": folder})
+    counts = report.compute(inputs).report["counts"]
+    assert (counts["objects"], counts["rejected_objects"]) == (2, 1)
+
+
+def test_report_json_is_identical_between_runs_but_timing(run_inputs):
+    import dataclasses
+
+    first = report.compute(run_inputs).report
+    other = dataclasses.replace(run_inputs, timing={}, device="cuda:0")
+    second = report.compute(other).report
+    for key in first:
+        if key not in ("timing", "device"):
+            assert first[key] == second[key], key

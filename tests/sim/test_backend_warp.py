@@ -1,0 +1,39 @@
+import numpy as np
+import pytest
+
+from factory.sim import build_scene, get_preset, validate
+from factory.sim.backend_warp import _mask_after_first_failure, buffer_sizes
+from factory.sim.protocol import make_schedule
+
+
+def test_directions_after_the_first_failure_count_as_not_run():
+    res = {
+        "success_dir": np.array([[1, 0, 1, 1, 1, 1], [1, 1, 1, 1, 1, 1]], bool),
+        "delta_pos": np.ones((2, 6)),
+        "delta_angle_deg": np.ones((2, 6)),
+    }
+    _mask_after_first_failure(res)
+    assert res["success_dir"].astype(int).tolist() == [[1, 0, 0, 0, 0, 0], [1] * 6]
+    assert np.isnan(res["delta_pos"][0, 2:]).all() and not np.isnan(res["delta_pos"][0, :2]).any()
+
+
+def test_buffer_sizes_cover_the_squeeze_contacts(leap, box, good_grasp):
+    p = get_preset("factory")
+    scene = build_scene(leap, box, p)
+    schedule = make_schedule(scene, good_grasp, p, np.array([0, 0, 0, 1.0, 0, 0, 0]))
+    nconmax, njmax = buffer_sizes(scene, schedule, good_grasp.squeeze)
+    assert nconmax >= 16 and njmax >= 4 * nconmax + 6 + 16
+
+
+@pytest.mark.slow
+def test_backends_agree_on_success_flags(leap, box, agreement_grasps):
+    """MuJoCo C and MJWarp (Warp cpu) agree on >= 95% of the fixed set's flags.
+
+    Slow: the first Warp compile of mujoco_warp's kernels takes minutes on 2 cores.
+    """
+    p = get_preset("dexgraspbench")  # no contact gate: every grasp is simulated
+    [c] = validate(leap, [(box, agreement_grasps)], p, backend="mujoco")
+    [w] = validate(leap, [(box, agreement_grasps)], p, backend="mujoco_warp", device="cpu")
+    assert 0 < c.success.sum() < len(c.success)  # the set has both outcomes
+    assert np.mean(c.success == w.success) >= 0.95
+    assert np.mean(c.fail_reason == w.fail_reason) >= 0.75

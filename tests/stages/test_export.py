@@ -1,0 +1,136 @@
+"""Stage `export` on run outputs in the DESIGN.md layout, with the engine's context."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from factory.errors import InputError
+
+_spec = importlib.util.spec_from_file_location(
+    "dataset_fixtures", Path(__file__).parents[1] / "dataset" / "conftest.py"
+)
+helpers = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(helpers)
+run_dir = helpers.run_dir
+recorded = helpers.recorded
+_cache_root = helpers._cache_root
+
+SHARDS = ["ball@0.060", "block@0.080"]
+
+
+class _Progress:
+    def __init__(self):
+        self.items = 0
+
+    def advance(self, items: int = 1) -> None:
+        self.items += items
+
+
+def upstream_of(root: Path, stages: dict[str, str], hand: str = "leap", shards=None):
+    """The engine's Upstreams over `root/<stage id>/<shard>` folders."""
+    shards = shards or {}
+    from factory.pipeline.context import Upstreams, UpstreamView
+
+    return Upstreams(
+        [
+            UpstreamView(
+                id=sid,
+                uses=uses,
+                params=SimpleNamespace(hand=hand),
+                shards=list(shards.get(sid, SHARDS)),
+                root=root,
+            )
+            for sid, uses in stages.items()
+        ]
+    )
+
+
+def context_for(root: Path, stage_id: str):
+    from factory.pipeline.cache import Store
+    from factory.pipeline.context import Context
+
+    return Context(stage_id, 0, "cpu", root, Store(root), _Progress())
+
+
+RUN_STAGES = {
+    "objects": "objects",
+    "grasps": "grasps",
+    "validate": "validate",
+    "trajectories": "trajectories",
+}
+
+
+def test_export_stage_writes_a_checked_dataset(run_dir, recorded, tmp_path):
+    from factory import dataset
+    from factory.stages.export import ExportParams, ExportStage
+
+    root = Path(shutil.copytree(run_dir, tmp_path / "outputs"))
+    upstream = upstream_of(root, RUN_STAGES)
+    params = ExportParams(max_file_mb=0.5)
+    (shard,) = ExportStage().plan(upstream, params)
+    assert shard.name == "dataset" and shard.inputs["trajectories"] == tuple(SHARDS)
+    ctx = context_for(root, "export")
+    ExportStage().run([shard], upstream, params, ctx)
+    out = ctx.out(shard)
+    assert dataset.check(out).ok
+    ds = dataset.open(out)
+    assert ds.hand == "leap" and len(ds) == 4 and len(ds.grasps["grasp_id"]) == 8
+    assert ctx.progress.items == 4
+    for (_, steps), expected in zip(ds, recorded, strict=True):
+        assert all(np.array_equal(steps[k], v) for k, v in expected.items())
+    assert len(ds.manifest["pipeline_hash"]) == 64
+    bench = out / "dexgraspbench"
+    assert len(list(bench.glob("graspdata/*/*/*.npy"))) == 8
+    assert sorted(p.name for p in bench.glob("objects/*/urdf/meshes/*.obj")) == [
+        "convex_piece_000.obj",
+        "convex_piece_000.obj",
+    ]
+
+
+def test_export_needs_trajectories_and_objects(tmp_path):
+    from factory.stages.export import ExportParams, ExportStage
+
+    upstream = upstream_of(tmp_path, {"trajectories": "trajectories"})
+    with pytest.raises(InputError) as err:
+        ExportStage().plan(upstream, ExportParams())
+    assert str(err.value) == (
+        "stages[export].needs: no 'objects' stage (expected the ids of the trajectories and "
+        "objects stages, plus grasps and validate for the grasp export)"
+    )
+
+
+def test_export_needs_a_hand(tmp_path):
+    from factory.stages.export import ExportParams, ExportStage
+
+    upstream = upstream_of(tmp_path, {"trajectories": "trajectories", "objects": "objects"}, "")
+    with pytest.raises(InputError) as err:
+        ExportStage().plan(upstream, ExportParams())
+    assert str(err.value) == (
+        "stages[export].with.hand: no hand given and no trajectories, grasps or validate stage "
+        "in needs names one (expected a hand pack name, e.g. 'leap')"
+    )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"max_file_mb": 0}, "max_file_mb: got 0 (expected > 0)"),
+        (
+            {"splits": (0.5, 0.5, 0.5)},
+            "splits: got [0.5, 0.5, 0.5] (expected three shares >= 0 summing to 1)",
+        ),
+        ({"splits": (0.0, 0.5, 0.5)}, "splits: got [0.0, 0.5, 0.5] (expected a train share > 0)"),
+    ],
+)
+def test_export_params_are_checked(kwargs, message):
+    from factory.stages.export import ExportParams
+
+    with pytest.raises(ValueError) as err:
+        ExportParams(**kwargs)
+    assert str(err.value) == message

@@ -1,0 +1,114 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from factory.pipeline.context import Upstreams, UpstreamView
+from factory.pipeline.params import build
+from factory.pipeline.stage import ShardPlan
+from factory.stages.grasps import GRASPS_NPZ, GraspParams, GraspStage
+
+
+class _Progress:
+    def __init__(self):
+        self.items = 0
+
+    def advance(self, items: int = 1) -> None:
+        self.items += items
+
+
+class _Ctx:
+    def __init__(self, root: Path):
+        self.device, self.pipeline_dir, self.root = "cpu", root, root
+        self.progress = _Progress()
+
+    def out(self, shard: ShardPlan) -> Path:
+        path = self.root / "out" / shard.name
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def rng(self, shard: ShardPlan) -> np.random.Generator:
+        return np.random.default_rng(abs(hash(shard.name)) % 2**32)
+
+
+def _upstream(root: Path) -> Upstreams:
+    shards = ["ball@0.040", "gone@0.100"]
+    for name in shards:
+        folder = root / "objects" / name
+        folder.mkdir(parents=True)
+        record = {"id": name.split("@")[0], "shard": name, "rejected": name.startswith("gone")}
+        if not record["rejected"]:
+            mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.04)
+            lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in mesh.vertices]
+            lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in mesh.faces]
+            (folder / "surface.obj").write_text("\n".join(lines) + "\n")
+            record |= {"com": [0.0, 0.0, 0.0], "obb": {"extents": [0.08, 0.08, 0.08]}}
+        (folder / "object.json").write_text(json.dumps(record))
+    view = UpstreamView(id="objects", uses="objects", params=None, shards=shards, root=root)
+    return Upstreams([view])
+
+
+def test_plan_maps_one_shard_per_object_shard(tmp_path):
+    plans = GraspStage().plan(_upstream(tmp_path), GraspParams(n_seeds=7))
+    assert [p.name for p in plans] == ["ball@0.040", "gone@0.100"]
+    assert dict(plans[0].inputs) == {"objects": ("ball@0.040",)}
+    assert plans[0].items == 7
+    assert any(f.name == "leap.yaml" for f in plans[0].files)
+
+
+def test_run_writes_the_artifact_and_empty_files_for_rejected(tmp_path):
+    upstream = _upstream(tmp_path)
+    params = GraspParams(n_seeds=2, n_coarse=6, n_pregrasp=2, n_grasp=2)
+    stage = GraspStage()
+    ctx = _Ctx(tmp_path)
+    stage.run(stage.plan(upstream, params), upstream, params, ctx)
+    with np.load(tmp_path / "out/ball@0.040" / GRASPS_NPZ, allow_pickle=False) as z:
+        nq = z["grasp"].shape[1]
+        assert z["pregrasp"].shape == z["squeeze"].shape == (2, nq)
+        assert list(z["joint_names"]) and len(z["joint_names"]) == nq - 7
+        assert z["contact_pos"].shape == z["contact_normal"].shape == (2, 4, 3)
+        assert z["qp_force"].shape == (2, 6, 4, 3)
+        assert z["seed_index"].tolist() == [0, 1]
+        for term in ("fc", "qp", "dist", "pen", "spen"):
+            assert z[f"energy_{term}"].shape == (2,)
+    with np.load(tmp_path / "out/gone@0.100" / GRASPS_NPZ, allow_pickle=False) as z:
+        assert z["grasp"].shape == (0, nq) and z["qp_force"].shape == (0, 6, 4, 3)
+        assert z["energy_qp"].shape == (0,)
+    assert ctx.progress.items == 4
+
+
+def _errors(data):
+    messages = []
+    build(
+        GraspParams,
+        data,
+        ("stages", 1, "with"),
+        "stages[grasps].with",
+        lambda keys, dotted, msg: messages.append(f"{dotted}: {msg}"),
+    )
+    return messages
+
+
+@pytest.mark.parametrize(
+    ("data", "expected"),
+    [
+        (
+            {"energy": "q1"},
+            "stages[grasps].with.energy: got 'q1' (expected 'bodex' or 'dfc' or 'tdg')",
+        ),
+        ({"n_seeds": 0}, "stages[grasps].with.n_seeds: got 0 (expected n_seeds >= 1)"),
+        (
+            {"dist_grasp": 0.02},
+            "stages[grasps].with.dist_grasp: got dist_grasp 0.02 and dist_pregrasp 0.01 "
+            "(expected dist_grasp <= dist_pregrasp: the grasp closes in from the pre-grasp)",
+        ),
+        (
+            {"hand": ""},
+            "stages[grasps].with.hand: got '' (expected hand: a hand pack name or path)",
+        ),
+    ],
+)
+def test_bad_params_are_reported_at_their_key(data, expected):
+    assert _errors(data) == [expected]

@@ -1,0 +1,141 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from factory.pipeline.context import Upstreams, UpstreamView
+from factory.pipeline.params import build
+from factory.pipeline.stage import ShardPlan
+from factory.stages.validate import ValidateParams, ValidateStage
+
+ARTIFACTS = Path(__file__).parents[1] / "artifacts" / "sim"
+
+
+class _Progress:
+    def __init__(self):
+        self.items = 0
+
+    def advance(self, items: int = 1) -> None:
+        self.items += items
+
+
+class _Ctx:
+    def __init__(self, root: Path):
+        self.device, self.pipeline_dir, self.root = "cpu", root, root
+        self.progress = _Progress()
+
+    def out(self, shard: ShardPlan) -> Path:
+        path = self.root / "out" / shard.name
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+
+def _upstream(root: Path) -> Upstreams:
+    import trimesh
+
+    with np.load(ARTIFACTS / "leap_box_grasp.npz") as z:
+        golden = {k: z[k] for k in z.files}
+    shards = ["box@0.043", "gone@0.100"]
+    for name, rejected in zip(shards, (False, True), strict=True):
+        obj = root / "objects" / name
+        (obj / "pieces").mkdir(parents=True)
+        record = {"id": name.split("@")[0], "shard": name, "scale": 0.043, "rejected": rejected}
+        if not rejected:
+            trimesh.creation.box((float(golden["box_size"]),) * 3).export(
+                obj / "pieces" / "000.obj"
+            )
+            record["files"] = {"pieces": ["pieces/000.obj"]}
+        (obj / "object.json").write_text(json.dumps(record))
+        grasps = root / "grasps" / name
+        grasps.mkdir(parents=True)
+        n = 0 if rejected else 2
+        q = np.repeat(golden["grasp"], n, axis=0)
+        away = np.repeat(golden["pregrasp"], n, axis=0)
+        away[1:, 2] += 0.08  # the second grasp closes far above the box
+        grasp = q.copy()
+        grasp[1:, 2] += 0.08
+        squeeze = np.repeat(golden["squeeze"], n, axis=0)
+        squeeze[1:, 2] += 0.08
+        np.savez(
+            grasps / "grasps.npz",
+            pregrasp=away,
+            grasp=grasp,
+            squeeze=squeeze,
+            joint_names=golden["joint_names"],
+            energy_fc=np.zeros(n),
+        )
+    return Upstreams(
+        [
+            UpstreamView(id="objects", uses="objects", params=None, shards=shards, root=root),
+            UpstreamView(id="grasps", uses="grasps", params=None, shards=shards, root=root),
+        ]
+    )
+
+
+def test_plan_maps_grasps_shards_and_reads_objects(tmp_path):
+    upstream = _upstream(tmp_path)
+    plans = ValidateStage().plan(upstream, ValidateParams())
+    assert [p.name for p in plans] == ["box@0.043", "gone@0.100"]
+    assert dict(plans[0].inputs) == {"grasps": ("box@0.043",), "objects": ("box@0.043",)}
+    assert [f.name for f in plans[0].files] == ["leap.yaml"]
+
+
+def test_run_writes_validation_artifacts(tmp_path):
+    upstream = _upstream(tmp_path)
+    stage, params, ctx = ValidateStage(), ValidateParams(), _Ctx(tmp_path)
+    plans = stage.plan(upstream, params)
+    stage.run(plans, upstream, params, ctx)
+    with np.load(tmp_path / "out/box@0.043/validation.npz", allow_pickle=False) as z:
+        assert z["success"].tolist() == [True, False]
+        assert z["success_dir"].shape == (2, 6) and z["success_dir"][0].all()
+        assert z["fail_reason"].tolist() == [0, 2]  # NONE, NO_CONTACT
+        assert z["contact_dist"].shape == (2, 4) and z["contact_count"].shape == (2,)
+        assert z["penetration"].shape == (2,) and z["self_penetration"].shape == (2,)
+        assert z["finger_names"].tolist() == ["index", "middle", "ring", "thumb"]
+    meta = json.loads((tmp_path / "out/box@0.043/validation.json").read_text())
+    assert meta["protocol"]["name"] == "factory" and meta["protocol"]["multiccd"] is False
+    assert meta["backend"] == "mujoco" and (meta["ngrasp"], meta["nsuccess"]) == (2, 1)
+    with np.load(tmp_path / "out/gone@0.100/validation.npz", allow_pickle=False) as z:
+        assert z["success"].shape == (0,) and z["contact_dist"].shape == (0, 4)
+    assert ctx.progress.items == 2
+
+
+def _errors(data):
+    messages = []
+    build(
+        ValidateParams,
+        data,
+        ("stages", 0, "with"),
+        "stages[validate].with",
+        lambda keys, dotted, msg: messages.append(f"{dotted}: {msg}"),
+    )
+    return messages
+
+
+@pytest.mark.parametrize(
+    ("data", "expected"),
+    [
+        (
+            {"protocol": "dexgrasp"},
+            "stages[validate].with.protocol: unknown protocol 'dexgrasp' "
+            "(expected dexgraspbench, factory; did you mean 'dexgraspbench'?)",
+        ),
+        (
+            {"overrides": {"object_mas": 0.03}},
+            "stages[validate].with.overrides: overrides.object_mas: "
+            "unknown constant (expected one of timestep, kp, object_mass, ...; did you mean 'object_mass'?)",
+        ),
+        (
+            {"overrides": {"kp": "x"}},
+            "stages[validate].with.overrides: overrides.kp: got 'x' (expected number)",
+        ),
+        ({"threads": -1}, "stages[validate].with.threads: threads: got -1 (expected int >= 0)"),
+    ],
+)
+def test_params_errors(data, expected):
+    assert _errors(data) == [expected]
+
+
+def test_params_accept_overrides():
+    assert _errors({"protocol": "dexgraspbench", "overrides": {"object_mass": 0.03, "kp": 1}}) == []
