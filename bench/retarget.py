@@ -33,7 +33,8 @@ def _sequences(pack, hand, nseq: int, nframe: int, rng: np.random.Generator):
     s = (10 * s**3 - 15 * s**4 + 6 * s**5)[None, :, None]  # minimum jerk
     q = start[None, None] * (1 - s) + goal[:, None] * s
     kp = robot_keypoints(pack.model, q)
-    return q, humanize(kp, HumanHandParams(), rng)
+    human, relative = humanize(kp, HumanHandParams(), rng)
+    return q, human, relative
 
 
 def _tip_error(hand, q_solved: np.ndarray, q_true: np.ndarray) -> np.ndarray:
@@ -66,7 +67,7 @@ def main() -> None:
     from factory.hands import load_hand
     from factory.teleop.dexpilot import DexPilot
     from factory.teleop.hand import retarget_hand
-    from factory.teleop.keypoints import human_points
+    from factory.teleop.keypoints import calibrate, human_points
     from factory.teleop.slsqp import SlsqpRetargeter
 
     wp.init()
@@ -76,8 +77,8 @@ def main() -> None:
     pack = load_hand(args.hand)
     hand = retarget_hand(pack.model, name=args.hand)
     rng = np.random.default_rng(args.seed)
-    q_true, keypoints = _sequences(pack, hand, args.episodes, args.frames, rng)
-    human = human_points(keypoints, hand)  # (B, T, npoint, 3)
+    q_true, keypoints, relative = _sequences(pack, hand, args.episodes, args.frames, rng)
+    human = calibrate(human_points(keypoints, hand), relative)  # (B, T, npoint, 3)
     nslsqp = min(args.slsqp_episodes, args.episodes)
 
     solver = DexPilot(hand, args.episodes, device=args.device)

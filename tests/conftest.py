@@ -9,6 +9,10 @@ from pathlib import Path
 
 import pytest
 
+# MuJoCo picks its GL backend when first imported; offscreen rendering on a machine
+# without a display needs OSMesa, chosen before any test module imports mujoco.
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

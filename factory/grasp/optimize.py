@@ -303,6 +303,8 @@ class GraspOptimizer:
         self._mesh = wp.zeros(B, dtype=wp.uint64, device=d)
         self._centre = wp.zeros(B, dtype=wp.vec3, device=d)
         self._length = wp.zeros(B, dtype=float, device=d)
+        self._box_lower = wp.zeros(B, dtype=wp.vec3, device=d)
+        self._box_upper = wp.zeros(B, dtype=wp.vec3, device=d)
         self._target_wrench = wp.array(target_wrenches(), dtype=float, device=d)
         self._qp_value = wp.zeros(B, dtype=float, device=d)
         self._G = wp.zeros((B, NWRENCH, 3 * m), dtype=float, device=d)
@@ -342,6 +344,8 @@ class GraspOptimizer:
         object_penetration(
             self._sphere_radius,
             self._mesh,
+            self._box_lower,
+            self._box_upper,
             self.centres,
             o.pen_margin,
             o.w_pen,
@@ -455,6 +459,8 @@ class GraspOptimizer:
         self._mesh.assign(wp.array(objects.mesh_ids.astype(np.uint64), dtype=wp.uint64, device=d))
         self._centre.assign(wp.array(objects.centre.astype(np.float32), dtype=wp.vec3, device=d))
         self._length.assign(wp.array(objects.length.astype(np.float32), dtype=float, device=d))
+        self._box_lower.assign(wp.array(objects.lower.astype(np.float32), dtype=wp.vec3, device=d))
+        self._box_upper.assign(wp.array(objects.upper.astype(np.float32), dtype=wp.vec3, device=d))
         self._velocity.zero_()
         self._sphere_dist.fill_(-1.0)
         self.dist.fill_(10.0)

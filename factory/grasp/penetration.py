@@ -5,7 +5,9 @@ distance; of a sphere pair: delta = r_a + r_b - ||s_a - s_b||. Both costs use cu
 activation (reference §8.5): with x = delta + eta, phi = 0 for x <= 0, x^2 / (2 eta) for
 0 < x <= eta, x - eta / 2 beyond (eta = 0 gives the hinge max(delta, 0)).
 
-Hand-object queries are bounded (`contact.FAR`): a sphere whose last distance was more
+Spheres farther from the object's bounding box than r + eta are skipped (exact: the
+box distance bounds the object distance from below). The other queries are bounded
+(`contact.FAR`): a sphere whose last distance was more
 than r + eta + FAR outside only searches the surface within r + eta + FAR (one optimiser
 step moves no point by FAR, so a miss still means "outside and inactive"); the others
 search within |last distance| + FAR. Bounded BVH searches are most of the speed.
@@ -42,6 +44,8 @@ def _object_penetration(
     sphere_radius: wp.array(dtype=float),
     # In:
     mesh_in: wp.array(dtype=wp.uint64),
+    box_lower_in: wp.array(dtype=wp.vec3),
+    box_upper_in: wp.array(dtype=wp.vec3),
     centre_in: wp.array2d(dtype=wp.vec3),
     eta: float,
     weight: float,
@@ -54,6 +58,14 @@ def _object_penetration(
     graspid, sphereid = wp.tid()
     x = centre_in[graspid, sphereid]
     bound = sphere_radius[sphereid] + eta + FAR
+    # the distance to the object's bounding box bounds the distance to the object from below
+    gap = wp.max(box_lower_in[graspid] - x, x - box_upper_in[graspid])
+    outside = wp.vec3(wp.max(gap[0], 0.0), wp.max(gap[1], 0.0), wp.max(gap[2], 0.0))
+    box_dist = wp.length(outside)
+    if box_dist > bound:
+        last_dist_out[graspid, sphereid] = box_dist
+        wp.atomic_max(depth_out, graspid, sphere_radius[sphereid] - box_dist)
+        return
     last = last_dist_out[graspid, sphereid]
     if last > bound:
         hit, d, p, g = surface_distance_within(mesh_in[graspid], x, bound)
@@ -70,6 +82,8 @@ def _object_penetration(
 def object_penetration(
     sphere_radius: wp.array,
     mesh_ids: wp.array,
+    box_lower: wp.array,
+    box_upper: wp.array,
     centres: wp.array2d,
     eta: float,
     weight: float,
@@ -83,6 +97,8 @@ def object_penetration(
     Args:
         sphere_radius: (ns,) radii, m.
         mesh_ids: (B,) object meshes.
+        box_lower: (B,) vec3 lower corner of each object's axis-aligned bounding box, m.
+        box_upper: (B,) vec3 its upper corner, m.
         centres: (B, ns) vec3 world sphere centres, m.
         eta: activation distance, m.
         weight: weight of the gradient.
@@ -96,7 +112,7 @@ def object_penetration(
     wp.launch(
         _object_penetration,
         dim=centres.shape,
-        inputs=[sphere_radius, mesh_ids, centres, eta, weight],
+        inputs=[sphere_radius, mesh_ids, box_lower, box_upper, centres, eta, weight],
         outputs=[last_dist, energy, depth, centre_grad],
         device=centres.device,
     )

@@ -97,6 +97,8 @@ def synthesize(
             np.array([o.centre for o in objects], np.float64).reshape(-1, 3), n, axis=0
         ),
         length=np.repeat(np.array([o.length for o in objects], np.float64), n),
+        lower=np.repeat(np.array([np.min(o.vertices, axis=0) for o in objects]), n, axis=0),
+        upper=np.repeat(np.array([np.max(o.vertices, axis=0) for o in objects]), n, axis=0),
     )
     result = opt.run(np.concatenate(seeds), batch)
     out = []

@@ -202,12 +202,16 @@ class ObjectBatch:
         mesh_ids: (B,) uint64 `wp.Mesh.id` of each grasp's object surface.
         centre: (B, 3) object gravity centre, m.
         length: (B,) torque normalisation L, half the scaled OBB diagonal, m.
+        lower: (B, 3) lower corner of the object's axis-aligned bounding box, m.
+        upper: (B, 3) upper corner, m.
 
     """
 
     mesh_ids: np.ndarray
     centre: np.ndarray
     length: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
 
 
 @dataclass(frozen=True)

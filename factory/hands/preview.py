@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from factory.errors import FactoryError
 from factory.hands.mjcf import hand_spec
 from factory.hands.types import HandPack
 
@@ -118,6 +120,9 @@ def render_preview(pack: HandPack, width: int = 640, height: int = 480) -> np.nd
 
     Returns:
         (height, 2 width, 3) uint8 RGB image.
+
+    Raises:
+        FactoryError: no offscreen OpenGL context (MUJOCO_GL unset or its library missing).
     """
     m = hand_spec(pack).compile()
     m.vis.global_.offwidth = max(m.vis.global_.offwidth, width)
@@ -135,7 +140,14 @@ def render_preview(pack: HandPack, width: int = 640, height: int = 480) -> np.nd
     option = mujoco.MjvOption()
     option.geomgroup[:] = 1  # show visual and collision groups
     views = []
-    renderer = mujoco.Renderer(m, height, width)
+    try:
+        renderer = mujoco.Renderer(m, height, width)
+    except mujoco.FatalError as exc:
+        backend = os.environ.get("MUJOCO_GL", "")
+        raise FactoryError(
+            f"offscreen rendering failed with MUJOCO_GL={backend!r} ({str(exc).splitlines()[0]}); "
+            "set MUJOCO_GL=osmesa or egl before the process imports mujoco"
+        ) from exc
     try:
         for towards in (approach + 0.35 * thumb, thumb + 0.35 * approach):
             renderer.update_scene(d, _camera(lookat, towards, 2.2 * extent), option)

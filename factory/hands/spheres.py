@@ -1,13 +1,14 @@
 """Fit a few collision spheres per link that cover the link's collision surface.
 
-A medial-axis fit. Per link: sample the collision surface uniformly by area (fixed seed),
-find each sample's medial ball with the shrinking-ball rule (the largest ball tangent to the
-surface at the sample, on its inner side, that holds no other sample), then pick balls
-greedily, each grown by a margin `delta`, until they cover every sample. `delta` starts at
-0.5 mm and grows by half until at most `MAX_SPHERES` balls suffice, so spheres stick out of
-the link by about `delta` only (inscribed balls plus the margin), rather than by the link's
-half-thickness as surface-centred spheres would. Radii finally grow by half the sample
-spacing so the surface between samples is covered too. Deterministic, and cached in the user
+Per link: sample the collision surface uniformly by area (fixed seed, about one sample per
+square millimetre), then run k-means with farthest-point initialisation for k = 1, 2, ...
+until every sphere (centre = cluster mean, radius = the covering distance of its cluster's
+samples) is no larger than a target radius set by the link's cross-section: `1.1 x` half the
+diagonal of its thinnest PCA extent `e3` and `min(e2, 1.2 e3)`. Long links get a chain of
+spheres, flat ones (a palm) a grid, compact ones a single sphere. Radii grow by half the
+sample spacing so that the surface between samples is covered too. Covering spheres stick
+out of flat faces (by up to about half the link's thickness); `factory hands show --spheres`
+prints them as a `collision_spheres:` block to edit. Deterministic, and cached in the user
 cache keyed by a hash of the link's surface triangles and the fitting parameters.
 """
 
@@ -23,89 +24,71 @@ from pathlib import Path
 import numpy as np
 
 from factory.hands.assets import cache_dir
-from factory.hands.surface import LinkSurface, sample_surface, sample_surface_normals, surface_area
+from factory.hands.surface import LinkSurface, sample_surface, surface_area
 
 logger = logging.getLogger(__name__)
 
-FIT_VERSION = "3"
-NSAMPLE = 2000
-"""Surface samples per link used for fitting."""
-NCANDIDATE = 500
-"""Medial balls considered per link (every `NSAMPLE / NCANDIDATE`-th sample's)."""
-MAX_SPHERES = 10
-"""Most spheres per link."""
-_DELTA0 = 5e-4  # m, first margin tried
-_GROWTH = 1.5
-_CHUNK = 256
+FIT_VERSION = "2"
+MIN_SAMPLES = 2000
+MAX_SAMPLES = 20000
+_SAMPLE_AREA = 1e-6  # m^2 of surface per sample
+MAX_SPHERES = 16
+_ITERATIONS = 25
+_SLACK = 1.1
+_FLAT = 1.2
 
 
-def medial_balls(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return each sample's shrinking-ball medial ball: `(centres (n, 3), radii (n,))`, m.
-
-    The ball tangent at `p` with centre `p - r n` (n the outward normal) holds sample `q` when
-    `r > |p - q|^2 / (2 (q - p) . -n)`; the medial radius is the smallest such bound, capped at
-    the link's half extent.
-    """
-    inward = -normals
-    radii = np.empty(len(points))
-    for start in range(0, len(points), _CHUNK):
-        p, m = points[start : start + _CHUNK], inward[start : start + _CHUNK]
-        diff = points[None] - p[:, None]  # (c, n, 3) q - p
-        along = np.einsum("cnk,ck->cn", diff, m)
-        square = np.einsum("cnk,cnk->cn", diff, diff)
-        bound = np.full_like(along, np.inf)
-        ahead = along > 1e-12
-        bound[ahead] = square[ahead] / (2.0 * along[ahead])
-        radii[start : start + _CHUNK] = bound.min(axis=1)
-    radii = np.minimum(radii, 0.5 * float(np.ptp(points, axis=0).max()))
-    return points + inward * radii[:, None], radii
+def _kmeans(points: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return (k, 3) centres and (n,) labels; farthest-point init from the centroid."""
+    first = np.argmin(np.linalg.norm(points - points.mean(axis=0), axis=1))
+    chosen = [first]
+    dist = np.linalg.norm(points - points[first], axis=1)
+    for _ in range(1, k):
+        chosen.append(int(np.argmax(dist)))
+        dist = np.minimum(dist, np.linalg.norm(points - points[chosen[-1]], axis=1))
+    centres = points[chosen].copy()
+    labels = np.zeros(len(points), dtype=np.int64)
+    for _ in range(_ITERATIONS):
+        labels = np.argmin(np.linalg.norm(points[:, None] - centres[None], axis=2), axis=1)
+        for c in range(k):
+            members = points[labels == c]
+            if len(members):
+                centres[c] = members.mean(axis=0)
+    return centres, labels
 
 
-def _greedy_cover(excess: np.ndarray, delta: float) -> list[int] | None:
-    """Pick candidate balls (rows) covering every sample (column) within `delta`, or None."""
-    cover = (excess <= delta).astype(np.float32)
-    uncovered = np.ones(excess.shape[1], dtype=np.float32)
-    chosen: list[int] = []
-    while uncovered.any():
-        if len(chosen) == MAX_SPHERES:
-            return None
-        gain = cover @ uncovered
-        best = int(np.argmax(gain))
-        if gain[best] == 0:
-            return None
-        chosen.append(best)
-        uncovered[cover[best] > 0] = 0.0
-    return chosen
-
-
-def fit_link(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cover surface samples of one link with at most `MAX_SPHERES` near-inscribed spheres.
+def fit_link(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cover surface samples of one link with few spheres.
 
     Args:
         points: (n, 3) surface samples in the link frame, m.
-        normals: (n, 3) outward unit normals at the samples.
 
     Returns:
         `(centres (k, 3), radii (k,))`, m; every sample lies inside some sphere.
     """
-    centres, radii = medial_balls(points, normals)
-    stride = max(1, len(points) // NCANDIDATE)
-    centres, radii = centres[::stride], radii[::stride]
-    dist = np.linalg.norm(centres[:, None] - points[None], axis=2)  # (ncandidate, n)
-    excess = dist - radii[:, None]
-    delta = _DELTA0
-    chosen = _greedy_cover(excess, delta)
-    while chosen is None:
-        delta *= _GROWTH
-        chosen = _greedy_cover(excess, delta)
-    owner = np.argmin(excess[chosen], axis=0)  # each sample goes to the ball it fits best
-    fitted = np.array([dist[c][owner == i].max(initial=0.0) for i, c in enumerate(chosen)])
-    keep = fitted > 0
-    return centres[chosen][keep], fitted[keep]
+    centred = points - points.mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2]
+    extent = np.ptp(centred @ axes.T, axis=0)  # (3,) full lengths along the principal axes
+    target = _SLACK * 0.5 * float(np.hypot(extent[2], min(extent[1], _FLAT * extent[2])))
+    for k in range(1, MAX_SPHERES + 1):
+        centres, labels = _kmeans(points, k)
+        radii = np.array(
+            [
+                np.linalg.norm(points[labels == c] - centres[c], axis=1).max(initial=0.0)
+                for c in range(k)
+            ]
+        )
+        keep = radii > 0
+        centres, radii = centres[keep], radii[keep]
+        if radii.max() <= target:
+            break
+    return centres, radii
 
 
 def _key(surface: LinkSurface) -> str:
-    params = f"{FIT_VERSION}:{NSAMPLE}:{NCANDIDATE}:{MAX_SPHERES}:{_DELTA0}:{_GROWTH}"
+    params = (
+        f"{FIT_VERSION}:{MIN_SAMPLES}:{MAX_SAMPLES}:{_SAMPLE_AREA}:{MAX_SPHERES}:{_SLACK}:{_FLAT}"
+    )
     digest = hashlib.sha256(params.encode())
     digest.update(np.ascontiguousarray(surface.vertices, dtype=np.float64).tobytes())
     digest.update(np.ascontiguousarray(surface.faces, dtype=np.int64).tobytes())
@@ -119,9 +102,11 @@ def _cached_fit(surface: LinkSurface, folder: Path) -> tuple[np.ndarray, np.ndar
             return data["centres"], data["radii"]
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
         logger.debug("no usable cached spheres at %s; fitting", path)
-    points, normals = sample_surface_normals(surface, NSAMPLE, np.random.default_rng(0))
-    centres, radii = fit_link(points, normals)
-    radii = radii + 0.5 * np.sqrt(surface_area(surface) / NSAMPLE)
+    area = surface_area(surface)
+    count = int(np.clip(area / _SAMPLE_AREA, MIN_SAMPLES, MAX_SAMPLES))
+    points = sample_surface(surface, count, np.random.default_rng(0))
+    centres, radii = fit_link(points)
+    radii = radii + 0.5 * np.sqrt(area / count)
     folder.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=folder, suffix=".npz")
     with os.fdopen(fd, "wb") as handle:

@@ -141,13 +141,6 @@ def surface_area(surface: LinkSurface) -> float:
 
 def sample_surface(surface: LinkSurface, count: int, rng: np.random.Generator) -> np.ndarray:
     """Return (count, 3) points sampled uniformly by area on a link surface."""
-    return sample_surface_normals(surface, count, rng)[0]
-
-
-def sample_surface_normals(
-    surface: LinkSurface, count: int, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
-    """Return (count, 3) points sampled uniformly by area and their (count, 3) face normals."""
     tri = surface.triangles
     area = _face_areas(tri)
     face = rng.choice(len(tri), size=count, p=area / area.sum())
@@ -155,6 +148,4 @@ def sample_surface_normals(
     flip = u + v > 1.0
     u[flip], v[flip] = 1.0 - u[flip], 1.0 - v[flip]
     t = tri[face]
-    points = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
-    normal = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
-    return points, normal / np.linalg.norm(normal, axis=1, keepdims=True)
+    return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])

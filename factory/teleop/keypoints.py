@@ -88,8 +88,8 @@ def humanize(
     kp = keypoints.copy()
     wrist = kp[:, :, :1]
     nseq = kp.shape[0]
-    size = params.scale * (1.0 + params.size_std * rng.standard_normal((nseq, 1, 1, 1)))
-    kp = wrist + (kp - wrist) * size
+    relative = 1.0 + params.size_std * rng.standard_normal(nseq)
+    kp = wrist + (kp - wrist) * (params.scale * relative)[:, None, None, None]
     pinky = list(finger_keypoints("pinky"))
     if np.isnan(kp[:, :, pinky]).any():
         # A four-finger hand: the pinky mirrors the middle about the ring, 15 % shorter.
@@ -98,7 +98,14 @@ def humanize(
         kp[:, :, pinky] = wrist + 0.85 * (mirrored - wrist)
     kp = kp + params.bias_std * rng.standard_normal((nseq, 1, NKEYPOINT, 3))
     kp = kp + params.noise_std * rng.standard_normal(kp.shape)
-    return kp
+    return kp, relative
+
+
+def calibrate(points: np.ndarray, relative: np.ndarray) -> np.ndarray:
+    """Rescale human retargeting points (B, T, npoint, 3) of operators of relative hand
+    size `relative` (B,) to the nominal hand, as a rig's per-operator calibration does
+    (DexPilot's beta assumes one hand size, retargeting.md §3.10)."""
+    return points / relative[:, None, None, None]
 
 
 def human_points(keypoints: np.ndarray, hand: RetargetHand) -> np.ndarray:

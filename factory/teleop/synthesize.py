@@ -16,7 +16,13 @@ import numpy as np
 
 from factory.teleop.dexpilot import DexPilot
 from factory.teleop.hand import retarget_hand
-from factory.teleop.keypoints import HumanHandParams, human_points, humanize, robot_keypoints
+from factory.teleop.keypoints import (
+    HumanHandParams,
+    calibrate,
+    human_points,
+    humanize,
+    robot_keypoints,
+)
 from factory.teleop.operator import OperatorParams, OperatorTrack, Phase, operator_track
 from factory.teleop.rollout import CAMERAS, Recording, lift_outcome, rollout, tactile_patches
 from factory.teleop.slsqp import forward_tree
@@ -152,10 +158,9 @@ def synthesize(
     finger = np.stack(
         [np.pad(t.finger_q, ((0, nframe - len(t.t)), (0, 0)), mode="edge") for t in tracks]
     )
-    keypoints = humanize(robot_keypoints(model, finger), human, rng)
-    targets = DexPilot(hand, ngrasp, dexpilot, device=device).retarget(
-        human_points(keypoints, hand)
-    )
+    keypoints, relative = humanize(robot_keypoints(model, finger), human, rng)
+    points = calibrate(human_points(keypoints, hand), relative)
+    targets = DexPilot(hand, ngrasp, dexpilot, device=device).retarget(points)
     lo, hi = hand.jnt_range.T
     joint_targets = np.clip(targets.qpos, lo, hi)
 

@@ -16,6 +16,8 @@ def _object(mesh, centres, radius, eta):
     object_penetration(
         wp.array(radius, dtype=float),
         wp.array(np.full(B, mesh.id, np.uint64), dtype=wp.uint64),
+        wp.full(B, wp.vec3(-0.05), dtype=wp.vec3),
+        wp.full(B, wp.vec3(0.05), dtype=wp.vec3),
         wp.array(centres, dtype=wp.vec3),
         eta,
         1.0,

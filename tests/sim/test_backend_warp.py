@@ -26,14 +26,27 @@ def test_buffer_sizes_cover_the_squeeze_contacts(leap, box, good_grasp):
 
 
 @pytest.mark.slow
-def test_backends_agree_on_success_flags(leap, box, agreement_grasps):
+def test_backends_agree_on_success_flags(leap, box, agreement_grasps, tmp_path):
     """MuJoCo C and MJWarp (Warp cpu) agree on >= 95% of the fixed set's flags.
 
+    Two objects (the box and a cylinder) share one MJWarp batch through the bank model.
     Slow: the first Warp compile of mujoco_warp's kernels takes minutes on 2 cores.
     """
+    import trimesh
+
+    from factory.sim import SimObject
+
+    path = tmp_path / "cylinder.obj"
+    trimesh.creation.cylinder(radius=0.027, height=0.1, sections=16).export(path)
+    cylinder = SimObject(id="cylinder", scale=1.0, pieces=(path,))
     p = get_preset("dexgraspbench")  # no contact gate: every grasp is simulated
-    [c] = validate(leap, [(box, agreement_grasps)], p, backend="mujoco")
-    [w] = validate(leap, [(box, agreement_grasps)], p, backend="mujoco_warp", device="cpu")
-    assert 0 < c.success.sum() < len(c.success)  # the set has both outcomes
-    assert np.mean(c.success == w.success) >= 0.95
-    assert np.mean(c.fail_reason == w.fail_reason) >= 0.75
+    jobs = [(box, agreement_grasps), (cylinder, agreement_grasps)]
+    c = validate(leap, jobs, p, backend="mujoco")
+    w = validate(leap, jobs, p, backend="mujoco_warp", device="cpu")
+    c_success = np.concatenate([v.success for v in c])
+    w_success = np.concatenate([v.success for v in w])
+    assert 0 < c_success.sum() < len(c_success)  # the set has both outcomes
+    assert np.mean(c_success == w_success) >= 0.95
+    c_reason = np.concatenate([v.fail_reason for v in c])
+    w_reason = np.concatenate([v.fail_reason for v in w])
+    assert np.mean(c_reason == w_reason) >= 0.75

@@ -51,16 +51,46 @@ def test_recorded_episode_replays_to_the_same_object_trajectory(box_scene, leap_
     assert first.images["depth_front"].shape == (24, 32, 40)
 
 
-def test_tactile_sees_the_fingertip_contacts(box_scene, leap_pack, box_poses):
-    action, pre = _closing_action(box_poses)
-    rec = _run(box_scene, leap_pack, action, pre)
-    assert rec.tactile.shape == (24, 4, 4, 4, 3)
-    normal = rec.tactile[..., 0]
-    assert np.all(normal >= 0.0)
-    assert normal[0].sum() == 0.0  # open hand: no contact yet
-    assert normal[-1].sum() > 0.1  # closed on the cube: the pads press, N
+def test_tactile_sees_a_press_on_the_index_pad(leap_pack, box_object, box_poses, tmp_path):
+    import mujoco
+    import trimesh
+
+    from factory.sim import SimObject, build_scene, get_preset, sim_hand
+    from factory.sim.scene import initial_qpos
+    from factory.teleop.rollout import rollout, tactile_patches
+
+    # A heavy probe, so the press does not push it away within the few steps recorded.
+    hand = sim_hand(leap_pack)
+    protocol = dataclasses.replace(get_preset("factory"), object_mass=50.0)
+    squeeze = box_poses[0]
+    probe = build_scene(hand, box_object, protocol)
+    patch = tactile_patches(probe, leap_pack)[probe.finger_names.index("index")]
+    data = mujoco.MjData(probe.model)
+    data.qpos[:] = initial_qpos(probe, squeeze[None], np.array([0, 0, 0.5, 1.0, 0, 0, 0]))[0]
+    mujoco.mj_kinematics(probe.model, data)
+    rot = data.xmat[patch.bodyid].reshape(3, 3) @ patch.rot
+    centre = data.xpos[patch.bodyid] + data.xmat[patch.bodyid].reshape(3, 3) @ patch.pos
+    # A 1 x 1 x 4 cm stick along the pad's normal, its end 1 mm into the pad's centre.
+    stick = tmp_path / "stick.obj"
+    stick.write_text(trimesh.exchange.obj.export_obj(trimesh.creation.box((0.01, 0.01, 0.04))))
+    where = centre + rot[:, 2] * (0.02 - 0.001)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rot.ravel())
+    pressed = dataclasses.replace(box_object, pieces=(stick,), pose=(*where, *quat))
+    scene = build_scene(hand, pressed, protocol)
+    action = np.repeat(squeeze[None], 6, 0)
+    qpos0 = initial_qpos(scene, squeeze[None], np.asarray(pressed.pose))[0]
+    rec = rollout(scene, qpos0, action, gravity_from=100, control_dt=1 / 30,
+                  patches=tactile_patches(scene, leap_pack), tactile_grid=(4, 4))  # fmt: skip
+    assert rec.tactile.shape == (6, 4, 4, 4, 3)
+    normal = rec.tactile[..., 0].sum(axis=(2, 3))  # (T, nfinger)
+    index = scene.finger_names.index("index")
+    assert normal[0, index] > 0.01
+    for other in ("middle", "ring"):  # fingers off the stick feel nothing
+        assert normal[0, scene.finger_names.index(other)] == 0.0
+    assert np.all(rec.tactile[..., 0] >= 0.0)
     np.testing.assert_allclose(np.diff(rec.t), 1 / 30)
-    assert rec.qpos.shape == (24, 23) and rec.qvel.shape == (24, 22)
+    assert rec.qpos.shape == (6, 23) and rec.qvel.shape == (6, 22)
 
 
 def test_lift_outcome_labels():

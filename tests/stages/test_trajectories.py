@@ -1,0 +1,131 @@
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from factory.errors import InputError
+from factory.pipeline.context import Upstreams, UpstreamView
+from factory.pipeline.stage import ShardPlan
+from factory.stages.trajectories import TrajectoriesParams, TrajectoriesStage
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+ARTIFACTS = Path(__file__).parents[1] / "artifacts" / "sim"
+
+
+class _Progress:
+    def __init__(self):
+        self.items = 0
+
+    def advance(self, items: int = 1) -> None:
+        self.items += items
+
+
+class _Ctx:
+    def __init__(self, root: Path):
+        self.device, self.pipeline_dir, self.root = "cpu", root, root
+        self.progress = _Progress()
+
+    def out(self, shard: ShardPlan) -> Path:
+        path = self.root / "out" / shard.name
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def rng(self, shard: ShardPlan) -> np.random.Generator:
+        return np.random.default_rng(7)
+
+
+def _upstream(root: Path) -> Upstreams:
+    """One box shard with the golden LEAP grasp, validated, and a failed copy of it."""
+    import trimesh
+
+    with np.load(ARTIFACTS / "leap_box_grasp.npz") as z:
+        golden = {k: z[k] for k in z.files}
+    name = "box@0.043"
+    obj = root / "objects" / name
+    (obj / "pieces").mkdir(parents=True)
+    trimesh.creation.box((float(golden["box_size"]),) * 3).export(obj / "pieces" / "000.obj")
+    record = {"id": "box", "shard": name, "scale": 0.043, "rejected": False,
+              "files": {"pieces": ["pieces/000.obj"]}}  # fmt: skip
+    (obj / "object.json").write_text(json.dumps(record))
+    (root / "grasps" / name).mkdir(parents=True)
+    np.savez(
+        root / "grasps" / name / "grasps.npz",
+        **{k: np.repeat(golden[k], 2, axis=0) for k in ("pregrasp", "grasp", "squeeze")},
+        joint_names=golden["joint_names"],
+    )
+    (root / "validate" / name).mkdir(parents=True)
+    np.savez(
+        root / "validate" / name / "validation.npz",
+        success=np.array([True, False]),
+        contact_dist=np.zeros((2, 4)),
+    )
+    return Upstreams(
+        [
+            UpstreamView(id=i, uses=i, params=None, shards=[name], root=root)
+            for i in ("objects", "grasps", "validate")
+        ]
+    )
+
+
+def test_validated_grasp_becomes_a_recorded_lift_episode(tmp_path):
+    from factory.dataset.artifacts import read_trajectory_shard
+
+    upstream = _upstream(tmp_path)
+    stage = TrajectoriesStage()
+    params = TrajectoriesParams(cameras=("front",), image_size=(24, 32), keep_failed=True)
+    plans = stage.plan(upstream, params)
+    assert [p.name for p in plans] == ["box@0.043"]
+    assert dict(plans[0].inputs) == {k: ("box@0.043",) for k in ("grasps", "validate", "objects")}
+    ctx = _Ctx(tmp_path)
+    stage.run(plans, upstream, params, ctx)
+    out = tmp_path / "out" / "box@0.043"
+    listing = json.loads((out / "episodes.json").read_text())
+    assert listing["attempted"] == 1  # only the validated grasp
+    (entry,) = listing["episodes"]
+    assert entry["grasp_id"] == "box@0.043#0" and "box" in entry["task"]
+    assert entry["success"], entry["fail_reason"]
+    with np.load(out / "episodes" / "0000.npz") as z:
+        steps = {k: z[k] for k in z.files}
+    nstep = len(steps["t"])
+    assert steps["action"].shape == (nstep, 23) and steps["qpos"].shape == (nstep, 23)
+    assert steps["qvel"].shape == (nstep, 22) and steps["wrist_pose"].shape == (nstep, 7)
+    assert steps["tactile"].shape == (nstep, 4, 4, 4, 3)
+    assert steps["rgb_front"].shape == (nstep, 24, 32, 3) and steps["rgb_front"].dtype == np.uint8
+    assert steps["tactile"][-1, ..., 0].sum() > 0.0  # the held object presses the pads
+    lift = steps["object_pose"][-1, 2] - steps["object_pose"][0, 2]
+    assert lift == pytest.approx(0.1, abs=0.03)
+    (record,) = read_trajectory_shard(out)  # the export stage's reader accepts it
+    assert record.success and record.grasp_id == "box@0.043#0"
+
+
+def test_retarget_mode_plans_one_shard_per_recording(tmp_path):
+    (tmp_path / "rec").mkdir()
+    for name in ("b", "a"):
+        np.savez(tmp_path / "rec" / f"{name}.npz", keypoints=np.zeros((2, 21, 3)))
+    upstream = Upstreams([])
+    upstream.pipeline_dir = tmp_path
+    params = TrajectoriesParams(mode="retarget", recordings="rec/*.npz")
+    plans = TrajectoriesStage().plan(upstream, params)
+    assert [p.name for p in plans] == ["a", "b"]
+    assert plans[0].files == (tmp_path / "rec" / "a.npz",)
+    with pytest.raises(InputError) as err:
+        TrajectoriesStage().plan(upstream, TrajectoriesParams(mode="retarget", recordings="x/*.npz"))
+    assert str(err.value) == (
+        f"recordings: 'x/*.npz' matches no file in {tmp_path} (expected keypoint .npz files)"
+    )
+
+
+def test_params_errors():
+    with pytest.raises(ValueError) as err:
+        TrajectoriesParams(mode="retarget")
+    assert str(err.value) == "recordings: missing (expected a glob of .npz files in retarget mode)"
+    with pytest.raises(ValueError) as err:
+        TrajectoriesParams(cameras=("front", "side", "top"))
+    assert str(err.value) == (
+        "cameras: got ['front', 'side', 'top'] (expected at most two of front, side, top)"
+    )
+    with pytest.raises(ValueError) as err:
+        TrajectoriesParams(speed=(0.5, 0.2))
+    assert str(err.value) == "speed: got [0.5, 0.2] (expected 0 <= min <= max)"
