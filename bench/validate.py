@@ -127,12 +127,18 @@ def run_loop(hand, jobs, protocol) -> tuple[float, int]:
     return time.perf_counter() - t0, ok
 
 
-def timed(hand, jobs, protocol, **kw) -> tuple[float, int]:
+def timed(hand, jobs, protocol, **kw) -> tuple[float, int, list]:
     from factory.sim.validate import validate
 
     t0 = time.perf_counter()
     out = validate(hand, jobs, protocol, **kw)
-    return time.perf_counter() - t0, int(sum(v.success.sum() for v in out))
+    return time.perf_counter() - t0, int(sum(v.success.sum() for v in out)), out
+
+
+def agreement(reference: list, other: list) -> float:
+    """Return the fraction of equal success flags on the grasps both runs validated."""
+    same = [a.success == b.success[: len(a.success)] for a, b in zip(reference, other, strict=True)]
+    return float(np.mean(np.concatenate(same)))
 
 
 def machine() -> str:
@@ -232,12 +238,12 @@ def main() -> None:
     _report(rows[-1:], base, header=True)
     cpu_jobs = [(o, _head(g, args.cpu_grasps or args.grasps)) for o, g in jobs]
     ncpu_grasp = sum(g.ngrasp for _, g in cpu_jobs)
-    wall, ok = timed(hand, cpu_jobs, protocol, backend="mujoco", nthread=args.threads)
+    wall, ok, c_out = timed(hand, cpu_jobs, protocol, backend="mujoco", nthread=args.threads)
     rows.append((f"mujoco rollout, {args.threads} threads", ncpu_grasp, wall, ok))
     _report(rows[-1:], base)
     ncpu = os.cpu_count() or 1
     if ncpu != args.threads:
-        wall, ok = timed(hand, cpu_jobs, protocol, backend="mujoco", nthread=ncpu)
+        wall, ok, _ = timed(hand, cpu_jobs, protocol, backend="mujoco", nthread=ncpu)
         rows.append((f"mujoco rollout, all {ncpu} cores", ncpu_grasp, wall, ok))
         _report(rows[-1:], base)
     if args.device.startswith("cuda"):
@@ -250,13 +256,19 @@ def main() -> None:
             device=args.device,
         )
         print(f"(mujoco_warp compile and warm-up: {time.perf_counter() - t0:.1f} s)", flush=True)
-        wall, ok = timed(hand, jobs, protocol, backend="mujoco_warp", device=args.device)
+        wall, ok, w_out = timed(hand, jobs, protocol, backend="mujoco_warp", device=args.device)
         rows.append((f"mujoco_warp on {card(args.device)}", ngrasp, wall, ok))
         _report(rows[-1:], base)
+        print(
+            f"mujoco_warp vs MuJoCo C success flags on {ncpu_grasp} common grasps: "
+            f"{agreement(c_out, w_out):.3f} agree",
+            flush=True,
+        )
     if args.warp_cpu:
-        wall, ok = timed(hand, jobs, protocol, backend="mujoco_warp", device="cpu")
+        wall, ok, w_out = timed(hand, jobs, protocol, backend="mujoco_warp", device="cpu")
         rows.append(("mujoco_warp on Warp cpu", ngrasp, wall, ok))
         _report(rows[-1:], base)
+        print(f"mujoco_warp (cpu) vs MuJoCo C success flags: {agreement(c_out, w_out):.3f} agree")
     cpu_all = [r for r in rows if r[0].startswith("mujoco rollout, all")]
     gpu = [r for r in rows if r[0].startswith("mujoco_warp on") and "cpu" not in r[0]]
     if cpu_all and gpu:

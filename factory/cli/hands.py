@@ -62,7 +62,7 @@ def _source(mjcf: Any) -> str:
 
 
 def _list(as_json: bool) -> int:
-    from factory.hands.pack import PACK_DIR, list_hands
+    from factory.hands.source import PACK_DIR, list_hands
     from factory.yamlio import load
 
     rows = []

@@ -1,7 +1,7 @@
 """Contact geometry: object distance and smoothed normals at hand points, contact energies.
 
 `probe` queries the object surface at every hand contact point: signed distance, closest
-point, its gradient, and a normal smoothed over probes h along x, y and z, as BODex's
+point, its gradient, and a normal smoothed over +-h probes along x, y and z, as BODex's
 sphere query does (reference §6.2, probes of 0.01-0.02 m). The smoothed normal is
 differentiable: its Jacobian is the exact derivative of the probe formula, built from the
 probes' own distance gradients, so force-closure energies can move fingers around the
@@ -97,7 +97,7 @@ def _probe(
     dist_out[graspid, pointid] = d
     closest_out[graspid, pointid] = p
     grad_out[graspid, pointid] = g
-    # smoothed gradient s = sum_k e_k (d(x + h e_k) - d(x)) / h and its exact ds/dx
+    # smoothed gradient s = sum_k e_k (d(x + h e_k) - d(x - h e_k)) / 2h and its exact ds/dx
     # every probe lies within |d| + h of the surface (triangle inequality): bound the search
     bound = wp.abs(d) + h + 1.0e-4
     s = wp.vec3(0.0)
@@ -106,8 +106,9 @@ def _probe(
         e = wp.vec3(0.0)
         e[k] = 1.0
         hp, dp, pp, gp = surface_distance_within(mesh, x + h * e, bound)
-        s[k] = (dp - d) / h
-        row = (gp - g) / h
+        hm, dm, pm, gm = surface_distance_within(mesh, x - h * e, bound)
+        s[k] = (dp - dm) / (2.0 * h)
+        row = (gp - gm) / (2.0 * h)
         for c in range(3):
             J[k, c] = row[c]
     ls = wp.length(s)

@@ -6,19 +6,36 @@ pack = load_hand("leap")
 kin = HandKinematics(pack.model, device="cpu")
 xpos, xquat = kin.forward(qpos)  # qpos: wp.array (B, nq) [root xyz, root quat wxyz, joints]
 ```
+
+Names load lazily (PEP 562), so `factory.hands.source.pack_files` can be used while planning
+without importing mujoco or warp.
 """
 
-from factory.hands.kinematics import HandKinematics as HandKinematics
-from factory.hands.kinematics import qpos_root_pos as qpos_root_pos
-from factory.hands.kinematics import qpos_root_quat as qpos_root_quat
-from factory.hands.kinematics import transform_point as transform_point
-from factory.hands.kinematics import wxyz_to_xyzw as wxyz_to_xyzw
-from factory.hands.kinematics import xyzw_to_wxyz as xyzw_to_wxyz
-from factory.hands.mjcf import hand_spec as hand_spec
-from factory.hands.pack import list_hands as list_hands
-from factory.hands.pack import load_hand as load_hand
-from factory.hands.types import KEYPOINT_FINGERS as KEYPOINT_FINGERS
-from factory.hands.types import HandModel as HandModel
-from factory.hands.types import HandPack as HandPack
-from factory.hands.types import HandSpec as HandSpec
-from factory.hands.types import JointType as JointType
+import importlib
+
+_EXPORTS = {
+    "HandKinematics": "factory.hands.kinematics",
+    "qpos_root_pos": "factory.hands.kinematics",
+    "qpos_root_quat": "factory.hands.kinematics",
+    "transform_point": "factory.hands.kinematics",
+    "wxyz_to_xyzw": "factory.hands.kinematics",
+    "xyzw_to_wxyz": "factory.hands.kinematics",
+    "hand_spec": "factory.hands.mjcf",
+    "load_hand": "factory.hands.pack",
+    "list_hands": "factory.hands.source",
+    "pack_files": "factory.hands.source",
+    "KEYPOINT_FINGERS": "factory.hands.types",
+    "HandModel": "factory.hands.types",
+    "HandPack": "factory.hands.types",
+    "HandSpec": "factory.hands.types",
+    "JointType": "factory.hands.types",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'factory.hands' has no attribute {name!r}")
+    return getattr(importlib.import_module(module), name)

@@ -22,9 +22,6 @@ logger = logging.getLogger(__name__)
 
 _OPTION_FIELDS = ("timestep", "impratio", "cone", "integrator", "noslip_iterations", "jacobian")
 
-GAIN_KEYS = ("kp", "kv", "forcerange", "damping", "armature", "frictionloss")
-"""Keys an `actuator_gains` protocol entry may set."""
-
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out = np.empty(4)

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from factory.errors import FactoryError, InputError
-from factory.hands import assets, schema
+from factory.hands import schema
 from factory.hands.mjcf import floating_spec
 from factory.hands.model import (
     extract_model,
@@ -26,6 +26,7 @@ from factory.hands.model import (
     with_contact_normals,
     with_spheres,
 )
+from factory.hands.source import mjcf_mesh_files, mjcf_path, pack_path
 from factory.hands.spheres import fit_spheres
 from factory.hands.surface import link_surfaces, surface_normals
 from factory.hands.types import HandModel, HandPack, HandSpec
@@ -33,37 +34,8 @@ from factory.yamlio import KeyPath, Located, load
 
 logger = logging.getLogger(__name__)
 
-PACK_DIR = Path(__file__).parent
-"""Folder of the shipped packs."""
-
 CONTACT_TOLERANCE = 0.002
 """Largest distance (m) of a contact point from its link's collision surface."""
-
-
-def list_hands() -> list[str]:
-    """Return the names of the shipped hand packs."""
-    return sorted(p.stem for p in PACK_DIR.glob("*.yaml"))
-
-
-def pack_path(name_or_path: str | Path) -> Path:
-    """Resolve a shipped pack name or a YAML path to the pack file.
-
-    Raises:
-        InputError: neither a shipped pack nor an existing file.
-    """
-    text = str(name_or_path)
-    if text in list_hands():
-        return PACK_DIR / f"{text}.yaml"
-    path = Path(text)
-    if path.suffix in (".yaml", ".yml") or os.sep in text or "/" in text:
-        if not path.is_file():
-            raise InputError(f"{text}: no such hand pack file")
-        return path
-    names = list_hands()
-    raise InputError(
-        f"hand: unknown hand {text!r} (expected one of {', '.join(names)} or a path to a pack "
-        f"YAML{schema.suggest(text, names)})"
-    )
 
 
 def _display(path: Path) -> Path:
@@ -75,15 +47,8 @@ def _display(path: Path) -> Path:
 
 
 def _resolve_mjcf(doc: Located, spec: HandSpec, yaml_path: Path) -> Path:
-    source = spec.mjcf
     try:
-        if source.file is not None:
-            path = Path(source.file)
-            path = path if path.is_absolute() else yaml_path.parent / path
-        elif source.package is not None:
-            path = assets.package_file(source.package, source.path)
-        else:
-            path = assets.wheel_file(source.wheel, source.extract, source.path)
+        path = mjcf_path(spec.mjcf, yaml_path)
     except FactoryError as exc:
         raise InputError(doc.error(("mjcf",), "mjcf", str(exc))) from None
     if not path.is_file():
@@ -249,12 +214,6 @@ def _spheres(spec: HandSpec, model: HandModel, surfaces: dict) -> HandModel:
     )
 
 
-def _model_files(spec: mujoco.MjSpec, mjcf: Path) -> list[Path]:
-    meshdir = Path(spec.meshdir) if spec.meshdir else Path()
-    base = mjcf.parent / meshdir if not meshdir.is_absolute() else meshdir
-    return [base / mesh.file for mesh in spec.meshes if mesh.file]
-
-
 def _version(files: list[Path]) -> str:
     digest = hashlib.sha256()
     for path in files:
@@ -310,7 +269,7 @@ def load_hand(name_or_path: str | Path) -> HandPack:
         {
             yaml_path.resolve(),
             mjcf.resolve(),
-            *(f.resolve() for f in _model_files(source_spec, mjcf)),
+            *(f.resolve() for f in mjcf_mesh_files(mjcf)),
         }
     )
     logger.debug("loaded hand %s from %s (%d files)", spec.name, yaml_path, len(files))

@@ -14,8 +14,8 @@ from collections.abc import Callable
 from typing import Any
 
 from factory.errors import InputError
-from factory.hands.mjcf import GAIN_KEYS
 from factory.hands.types import (
+    GAIN_KEYS,
     KEYPOINT_FINGERS,
     ContactPointSpec,
     CouplingSpec,

@@ -44,6 +44,10 @@ class JointType(enum.IntEnum):
 # The pack annotation (`handpack/v1` YAML), typed. Positions are in the named body's frame.
 
 
+GAIN_KEYS = ("kp", "kv", "forcerange", "damping", "armature", "frictionloss")
+"""Keys an `actuator_gains` protocol entry may set."""
+
+
 @dataclass(frozen=True)
 class Pose:
     """A rigid transform.

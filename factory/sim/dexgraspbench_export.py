@@ -134,8 +134,9 @@ def write_grasps(
         object_id: object id.
         scale: the object's scale (`obj_scale`).
         grasps: the grasps to export (already filtered, e.g. to validated ones).
-        joint_order: the benchmark's joint order.
-        root_offset: the benchmark root in our root frame.
+        joint_order: the benchmark's joint order (the pack's `export.joint_order`); empty
+            means the grasps' own (MJCF) order.
+        root_offset: the benchmark root in our root frame (the pack's `export.root_offset`).
         object_pose: (7,) object pose; identity by default.
 
     Returns:
@@ -145,6 +146,7 @@ def write_grasps(
     pose = np.array([0, 0, 0, 1.0, 0, 0, 0]) if object_pose is None else np.asarray(object_pose)
     folder = out / "graspdata" / object_id / f"scale{round(scale * 1000):03d}_pose000"
     folder.mkdir(parents=True, exist_ok=True)
+    joint_order = tuple(joint_order) or tuple(grasps.joint_names)
     qpos = {
         k: to_export_qpos(getattr(grasps, k), grasps.joint_names, joint_order, root_offset)
         for k in ("pregrasp", "grasp", "squeeze")

@@ -56,9 +56,13 @@ class TrajectoriesParams:
         overshoot_prob: probability of an overshoot and correction.
         lift_height: lift, m.
         hold_s: hold after the lift, s.
-        keypoint_noise: tracking noise std of the synthetic human keypoints, m.
+        keypoint_noise: tracking noise std of the synthetic human keypoints, m (half of
+            it as a per-operator keypoint bias).
         lpf_alpha: DexPilot low-pass coefficient (1 = no filter).
-        project_dist: DexPilot pinch projection threshold, m (0 = off).
+        project_dist: DexPilot pinch projection threshold, m (0 = off). Half the
+            paper-library 3 cm by default: a synthesised operator closes on an object, and
+            at human scale a 5 cm object's opposing fingertips are only 3 cm apart, which
+            the 3 cm threshold would pinch through (retargeting.md §3.6, §5).
         escape_dist: DexPilot pinch release distance, m.
         cameras: cameras to record (`front`, `side`, `top`), at most two.
         image_size: (height, width) of the images.
@@ -81,10 +85,10 @@ class TrajectoriesParams:
     overshoot_prob: float = 0.2
     lift_height: float = 0.1
     hold_s: float = 1.0
-    keypoint_noise: float = 0.002
+    keypoint_noise: float = 0.001
     lpf_alpha: float = 0.2
-    project_dist: float = 0.03
-    escape_dist: float = 0.05
+    project_dist: float = 0.015
+    escape_dist: float = 0.025
     cameras: tuple[str, ...] = ("front",)
     image_size: tuple[int, int] = (64, 64)
     depth: bool = False
@@ -237,7 +241,7 @@ def _run_synthesize(shard, pack, upstream, params: TrajectoriesParams, ctx: RunC
             squeeze[chosen],
             contact_dist[chosen] < 0.005,
             params.operator(),
-            HumanHandParams(noise_std=params.keypoint_noise),
+            HumanHandParams(noise_std=params.keypoint_noise, bias_std=params.keypoint_noise / 2),
             params.dexpilot(),
             params.record(),
             ctx.rng(shard),

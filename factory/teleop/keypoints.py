@@ -102,9 +102,18 @@ def humanize(
 
 
 def calibrate(points: np.ndarray, relative: np.ndarray) -> np.ndarray:
-    """Rescale human retargeting points (B, T, npoint, 3) of operators of relative hand
-    size `relative` (B,) to the nominal hand, as a rig's per-operator calibration does
-    (DexPilot's beta assumes one hand size, retargeting.md §3.10)."""
+    """Rescale human retargeting points to the nominal hand size.
+
+    A rig calibrates each operator: DexPilot's beta assumes one hand size
+    (retargeting.md §3.10).
+
+    Args:
+        points: (B, T, npoint, 3) human retargeting points, m.
+        relative: (B,) each operator's hand size relative to the nominal one.
+
+    Returns:
+        (B, T, npoint, 3) points of the nominal hand.
+    """
     return points / relative[:, None, None, None]
 
 

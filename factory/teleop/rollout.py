@@ -128,9 +128,10 @@ def read_tactile(
 ) -> np.ndarray:
     """Return the taxel forces of every patch from the current contacts.
 
-    Each contact on a patch's body whose point falls on the patch adds its force, split
-    bilinearly over the four nearest taxels: the normal component pressing into the pad
-    and the two shear components along the patch axes.
+    Every contact on a patch's body counts, at the taxel nearest its point (contacts off
+    the pad land on the grid's border, as on a skin wrapping the fingertip), split
+    bilinearly over the four nearest taxels: its normal force (pressing into the skin)
+    and its tangential force along the patch axes (shear).
 
     Args:
         model: the scene model.
@@ -156,38 +157,25 @@ def read_tactile(
             patch = patches[patchid]
             mujoco.mj_contactForce(model, data, c, force)
             frame = contact.frame.reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
-            on_body = sign * (frame.T @ force[:3])  # force on this geom's body, world
+            shear = sign * (frame[1:].T @ force[1:3])  # tangential force on this body, world
             body_rot = data.xmat[patch.bodyid].reshape(3, 3)
             world_rot = body_rot @ patch.rot
             local = world_rot.T @ (contact.pos - data.xpos[patch.bodyid] - body_rot @ patch.pos)
-            u = (local[0] / patch.size[0] + 0.5) * nrow - 0.5
-            v = (local[1] / patch.size[1] + 0.5) * ncol - 0.5
-            if not (-0.5 <= u <= nrow - 0.5 and -0.5 <= v <= ncol - 0.5):
-                continue
-            f = world_rot.T @ on_body
-            value = np.array([max(-f[2], 0.0), f[0], f[1]])
-            _splat(out[patchid], u, v, value)
+            u = np.clip((local[0] / patch.size[0] + 0.5) * nrow - 0.5, 0.0, nrow - 1.0)
+            v = np.clip((local[1] / patch.size[1] + 0.5) * ncol - 0.5, 0.0, ncol - 1.0)
+            in_patch = world_rot.T @ shear
+            _splat(out[patchid], u, v, np.array([abs(force[0]), in_patch[0], in_patch[1]]))
     return out
 
 
 def _splat(grid: np.ndarray, u: float, v: float, value: np.ndarray) -> None:
-    """Add `value` to `grid` (H, W, 3) at fractional cell (u, v), bilinearly."""
+    """Add `value` to `grid` (H, W, 3) at fractional cell (u, v) inside it, bilinearly."""
     nrow, ncol = grid.shape[:2]
-    u0, v0 = int(np.floor(u)), int(np.floor(v))
+    u0, v0 = min(int(u), nrow - 1), min(int(v), ncol - 1)
     du, dv = u - u0, v - v0
-    for i, wu in ((u0, 1 - du), (u0 + 1, du)):
-        for j, wv in ((v0, 1 - dv), (v0 + 1, dv)):
-            if 0 <= i < nrow and 0 <= j < ncol and wu * wv > 0:
-                grid[i, j] += wu * wv * value
-    # Weights that fell off the grid's border go to the nearest border cell.
-    lost = 1.0 - sum(
-        wu * wv
-        for i, wu in ((u0, 1 - du), (u0 + 1, du))
-        for j, wv in ((v0, 1 - dv), (v0 + 1, dv))
-        if 0 <= i < nrow and 0 <= j < ncol
-    )
-    if lost > 1e-12:
-        grid[min(max(round(u), 0), nrow - 1), min(max(round(v), 0), ncol - 1)] += lost * value
+    for i, wu in ((u0, 1 - du), (min(u0 + 1, nrow - 1), du)):
+        for j, wv in ((v0, 1 - dv), (min(v0 + 1, ncol - 1), dv)):
+            grid[i, j] += wu * wv * value
 
 
 def rollout(

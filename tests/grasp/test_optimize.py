@@ -90,3 +90,36 @@ def test_full_schedule_touches_without_penetrating(leap, shape, energy):
     assert np.mean(np.median(dist, axis=1) < 2e-3) >= 0.75
     # the pre-grasp stays off the object
     assert np.median(contact_distance(leap, exact, r.pregrasp)) > np.median(dist)
+
+
+def test_topology_takes_each_fingers_pad_and_groups_joints_per_finger(leap):
+    from factory.grasp.optimize import hand_topology
+    from factory.hands import HandKinematics
+
+    m = leap.model
+    top = hand_topology(
+        m, HandKinematics(m, "cpu"), [(p.fingers, p.lower) for p in leap.spec.qp_pressure]
+    )
+    assert len(top.contact_bodyid) == m.nfinger
+    assert top.pressure == (((0, 1, 2, 3), 1.0), ((0, 1), 0.4), ((3,), 0.5))
+    assert set(top.dof_group[7:]) == {2, 3, 4, 5}  # four finger chains, no stray joints
+    assert np.all(top.contact_sphere_num > 0)
+
+
+def test_topology_errors_name_the_finger(leap):
+    from factory.grasp.optimize import hand_topology
+    from factory.hands import HandKinematics
+
+    m = leap.model
+    kin = HandKinematics(m, "cpu")
+    with pytest.raises(ValueError) as err:
+        hand_topology(m, kin, [(("index", "pinky"), 1.0)])
+    assert str(err.value) == (
+        "pressure set names finger 'pinky' (expected one of ['index', 'middle', 'ring', 'thumb'])"
+    )
+    no_thumb = dataclasses.replace(
+        m, contact_fingerid=np.where(m.contact_fingerid == 3, 0, m.contact_fingerid)
+    )
+    with pytest.raises(ValueError) as err:
+        hand_topology(no_thumb, kin, [])
+    assert str(err.value) == "finger 'thumb' has no contact point (expected at least one)"

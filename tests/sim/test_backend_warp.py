@@ -50,3 +50,33 @@ def test_backends_agree_on_success_flags(leap, box, agreement_grasps, tmp_path):
     c_reason = np.concatenate([v.fail_reason for v in c])
     w_reason = np.concatenate([v.fail_reason for v in w])
     assert np.mean(c_reason == w_reason) >= 0.75
+
+
+def test_bank_gives_each_world_its_object(leap, box, good_grasp, tmp_path):
+    """In a bank, a world sees its own object's mass and pieces; the others are out of reach."""
+    import trimesh
+
+    from factory.sim import SimObject
+    from factory.sim.backend_warp import _FAR, WarpJob, _Bank
+
+    path = tmp_path / "big.obj"
+    trimesh.creation.box((0.08, 0.08, 0.08)).export(path)
+    big = SimObject(id="big", scale=1.0, pieces=(path,))
+    p = get_preset("factory", {"object_mass": 0.2})
+    jobs = []
+    for obj in (box, big):
+        scene = build_scene(leap, obj, p)
+        schedule = make_schedule(scene, good_grasp, p, np.array([0, 0, 0, 1.0, 0, 0, 0]))
+        jobs.append(WarpJob(obj=obj, scene=scene, schedule=schedule, squeeze_qpos=good_grasp.squeeze))
+    bank = _Bank(leap, jobs, p)
+    m = bank.model(np.array([1, 0, 1]))
+    body = bank.scene.object_bodyid
+    mass = m.body_mass.numpy()[:, body]
+    assert np.allclose(mass, 0.2)  # same mass, different inertia
+    inertia = m.body_inertia.numpy()[:, body]
+    assert np.allclose(inertia[0], jobs[1].scene.model.body_inertia[jobs[1].scene.object_bodyid])
+    assert np.allclose(inertia[1], jobs[0].scene.model.body_inertia[jobs[0].scene.object_bodyid])
+    pieces = np.flatnonzero(bank.scene.geom_object)  # [box piece, big piece]
+    z = m.geom_pos.numpy()[:, pieces, 2]
+    assert z[0, 0] > _FAR / 2 and abs(z[0, 1]) < 0.1  # world 0 is the big box's
+    assert abs(z[1, 0]) < 0.1 and z[1, 1] > _FAR / 2

@@ -40,7 +40,7 @@ def test_export_layout_and_dicts(tmp_path):
     q[:, 3] = 1.0
     grasps = GraspSet(pregrasp=q, grasp=q + 0.1, squeeze=q + 0.2, joint_names=("a", "b"))
     files = write_grasps(
-        tmp_path, folder, "cube", scale, grasps, ("a", "b"), (np.zeros(3), np.array([1.0, 0, 0, 0]))
+        tmp_path, folder, "cube", scale, grasps, (), (np.zeros(3), np.array([1.0, 0, 0, 0]))
     )
     assert [f.relative_to(tmp_path).as_posix() for f in files] == [
         "graspdata/cube/scale080_pose000/0.npy",

@@ -31,7 +31,10 @@ def test_track_follows_the_protocol(seed):
     last_approach = np.flatnonzero(track.phase == Phase.APPROACH)[-1]
     np.testing.assert_allclose(track.wrist_pos[last_approach], PRE[:3], atol=1e-9)
     np.testing.assert_allclose(track.finger_q[-1], SQUEEZE[7:])
-    lift = track.wrist_pos[-1, 2] - track.wrist_pos[np.flatnonzero(track.phase == Phase.LIFT)[0] - 1, 2]
+    lift = (
+        track.wrist_pos[-1, 2]
+        - track.wrist_pos[np.flatnonzero(track.phase == Phase.LIFT)[0] - 1, 2]
+    )
     assert lift == pytest.approx(params.lift_height)
     np.testing.assert_allclose(np.diff(track.t), 1.0 / params.control_hz)
     np.testing.assert_allclose(np.linalg.norm(track.wrist_quat, axis=1), 1.0)

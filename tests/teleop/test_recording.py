@@ -48,7 +48,10 @@ def test_bad_recordings_are_rejected(tmp_path):
     np.savez(tmp_path / "a.npz", joints=np.zeros(3))
     with pytest.raises(InputError) as err:
         load_recording(tmp_path / "a.npz")
-    assert str(err.value) == f"{tmp_path / 'a.npz'}: keypoints: missing (expected an array (T, 21, 3), m)"
+    assert (
+        str(err.value)
+        == f"{tmp_path / 'a.npz'}: keypoints: missing (expected an array (T, 21, 3), m)"
+    )
     np.savez(tmp_path / "b.npz", keypoints=np.zeros((4, 20, 3)))
     with pytest.raises(InputError) as err:
         load_recording(tmp_path / "b.npz")
@@ -60,7 +63,10 @@ def test_bad_recordings_are_rejected(tmp_path):
     np.savez(tmp_path / "c.npz", keypoints=bad)
     with pytest.raises(InputError) as err:
         load_recording(tmp_path / "c.npz")
-    assert str(err.value) == f"{tmp_path / 'c.npz'}: keypoints: non-finite at frame 2 (expected positions, m)"
+    assert (
+        str(err.value)
+        == f"{tmp_path / 'c.npz'}: keypoints: non-finite at frame 2 (expected positions, m)"
+    )
     np.savez(tmp_path / "d.npz", keypoints=np.zeros((4, 21, 3)), t=np.zeros(3))
     with pytest.raises(InputError) as err:
         load_recording(tmp_path / "d.npz")

@@ -55,7 +55,7 @@ def test_tactile_sees_a_press_on_the_index_pad(leap_pack, box_object, box_poses,
     import mujoco
     import trimesh
 
-    from factory.sim import SimObject, build_scene, get_preset, sim_hand
+    from factory.sim import build_scene, get_preset, sim_hand
     from factory.sim.scene import initial_qpos
     from factory.teleop.rollout import rollout, tactile_patches
 
