@@ -35,7 +35,7 @@ BODEX_3090 = 49.8  # grasps/s, BODex Table III (Shadow, RTX 3090), reference bod
 def machine(device: str) -> str:
     if device.startswith("cuda"):
         d = wp.get_device(device)
-        return f"{d.name} ({d.arch if hasattr(d, 'arch') else ''})"
+        return f"{d.name} (sm_{d.arch}), Warp device {d.alias}"
     model = platform.processor() or "cpu"
     try:
         info = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout

@@ -68,7 +68,7 @@ def household(name: str):
 
 # LEAP palm frame: fingers extend along +x, spread along -y, curl toward -z (palm normal).
 _PALM_CENTRE = np.array([0.01, -0.035, -0.035])
-_OPEN = np.zeros(16)
+_OPEN = np.array([0.0] * 12 + [1.2, 0.3, 0.0, 0.0])  # thumb opposed, fingers straight
 _CLOSED = np.array([1.6, 0, 1.4, 1.2] * 3 + [1.9, 0.3, 0.8, 1.2])
 
 

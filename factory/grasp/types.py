@@ -72,7 +72,8 @@ class SynthesisOptions:
         jitter_dist: palm distance jitter range, m (backwards; sideways +-).
         jitter_roll_deg: roll jitter about the approach axis, degrees (+-).
         jitter_tilt_deg: jitter of the other two rotation axes, degrees (+-).
-        squeeze_gain: wrench squeeze: joint displacement per unit QP torque, rad per N m.
+        squeeze_gain: wrench squeeze: joint displacement per unit of J^T F (normalised QP
+            force times metres), rad.
 
     """
 

@@ -51,10 +51,15 @@ class UpstreamView:
 
 
 class Upstreams:
-    """The stages a stage `needs`, by id, in YAML order (implements `Upstream`)."""
+    """The stages a stage `needs`, by id, in YAML order (implements `Upstream`).
 
-    def __init__(self, stages: list[UpstreamView]):
+    Attributes:
+        pipeline_dir: folder of the pipeline YAML (relative paths in params resolve here).
+    """
+
+    def __init__(self, stages: list[UpstreamView], pipeline_dir: Path | None = None):
         self._stages = {s.id: s for s in stages}
+        self.pipeline_dir = pipeline_dir if pipeline_dir is not None else Path.cwd()
 
     def __getitem__(self, stage_id: str) -> UpstreamView:
         return self._stages[stage_id]

@@ -136,7 +136,7 @@ def run_task(task: Task, progress: Any = None) -> list[Outcome]:
         cls = registry.lookup(task.uses)
         if cls is None:
             raise FactoryError(f"unknown stage type {task.uses!r}")
-        upstream = Upstreams(list(task.upstream))
+        upstream = Upstreams(list(task.upstream), task.pipeline_dir)
         cls().run(list(task.shards), upstream, task.params, ctx)
     except Exception as exc:  # any failure of stage code becomes an outcome
         ctx.discard()

@@ -316,7 +316,9 @@ def plan(spec: PipelineSpec, selection: Selection = Selection()) -> Plan:
             for up in stage_spec.needs
         ]
         try:
-            shard_plans = stage_spec.cls().plan(Upstreams(views), stage_spec.params)
+            shard_plans = stage_spec.cls().plan(
+                Upstreams(views, spec.pipeline_dir), stage_spec.params
+            )
         except FactoryError:
             raise
         except Exception as exc:  # a bug in a stage's plan: name the stage, keep the cause

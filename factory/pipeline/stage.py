@@ -55,7 +55,13 @@ class UpstreamStage(Protocol):
 
 
 class Upstream(Protocol):
-    """The stages a stage `needs`, by id, in the order the YAML lists them."""
+    """The stages a stage `needs`, by id, in the order the YAML lists them.
+
+    Attributes:
+        pipeline_dir: folder of the pipeline YAML (relative paths in params resolve here).
+    """
+
+    pipeline_dir: Path
 
     def __getitem__(self, stage_id: str) -> UpstreamStage: ...
 

@@ -10,7 +10,6 @@ scale of it from that.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from factory.errors import InputError
@@ -110,7 +109,7 @@ class ObjectsStage(Stage):
         from factory.geometry.sources import resolve
 
         # Globs resolve against the pipeline folder when the engine exposes it on `upstream`.
-        base = Path(getattr(upstream, "pipeline_dir", Path.cwd()))
+        base = upstream.pipeline_dir
         try:
             sources = resolve(list(params.sources), base)
         except ValueError as exc:

@@ -128,7 +128,7 @@ class TrajectoriesParams:
 
     def record(self):
         """Return what the rollout records."""
-        from factory.teleop.synthesize import RecordParams
+        from factory.teleop.types import RecordParams
 
         return RecordParams(
             cameras=self.cameras,

@@ -20,6 +20,7 @@ import numpy as np
 
 from factory.sim.scene import HAND_PREFIX
 from factory.sim.types import Scene
+from factory.teleop.types import CameraSpec
 
 logger = logging.getLogger(__name__)
 
@@ -43,30 +44,6 @@ class TactilePatch:
     rot: np.ndarray
     grid: tuple[int, int]
     size: tuple[float, float]
-
-
-@dataclass(frozen=True, kw_only=True)
-class CameraSpec:
-    """A free camera looking at the object's start position.
-
-    Attributes:
-        name: camera name (`front`), the episode key is `rgb_<name>`.
-        azimuth: degrees.
-        elevation: degrees.
-        distance: from the object, m.
-    """
-
-    name: str
-    azimuth: float
-    elevation: float
-    distance: float
-
-
-CAMERAS = {
-    "front": CameraSpec(name="front", azimuth=180.0, elevation=-25.0, distance=0.55),
-    "side": CameraSpec(name="side", azimuth=90.0, elevation=-25.0, distance=0.55),
-    "top": CameraSpec(name="top", azimuth=180.0, elevation=-85.0, distance=0.6),
-}
 
 
 @dataclass(frozen=True)

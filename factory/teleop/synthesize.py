@@ -24,37 +24,12 @@ from factory.teleop.keypoints import (
     robot_keypoints,
 )
 from factory.teleop.operator import OperatorParams, OperatorTrack, Phase, operator_track
-from factory.teleop.rollout import CAMERAS, Recording, lift_outcome, rollout, tactile_patches
+from factory.teleop.rollout import Recording, lift_outcome, rollout, tactile_patches
 from factory.teleop.slsqp import forward_tree
 from factory.teleop.tasks import grasp_type, instruction
-from factory.teleop.types import DexPilotParams
+from factory.teleop.types import CAMERAS, DexPilotParams, RecordParams
 
 logger = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True, kw_only=True)
-class RecordParams:
-    """What a rollout records.
-
-    Attributes:
-        cameras: camera names (`front`, `side`, `top`), at most two; empty renders none.
-        image_size: (height, width) of the images.
-        depth: also record depth maps.
-        tactile_grid: (H, W) taxels per fingertip.
-    """
-
-    cameras: tuple[str, ...] = ("front",)
-    image_size: tuple[int, int] = (64, 64)
-    depth: bool = False
-    tactile_grid: tuple[int, int] = (4, 4)
-
-    def __post_init__(self):
-        unknown = [c for c in self.cameras if c not in CAMERAS]
-        if unknown or len(self.cameras) > 2:
-            raise ValueError(
-                f"cameras: got {list(self.cameras)!r} (expected at most two of "
-                f"{', '.join(CAMERAS)})"
-            )
 
 
 @dataclass(frozen=True)

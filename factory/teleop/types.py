@@ -157,3 +157,52 @@ class RetargetResult:
     raw: np.ndarray
     cost: np.ndarray
     projected: np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraSpec:
+    """A free camera looking at the object's start position.
+
+    Attributes:
+        name: camera name (`front`), the episode key is `rgb_<name>`.
+        azimuth: degrees.
+        elevation: degrees.
+        distance: from the object, m.
+    """
+
+    name: str
+    azimuth: float
+    elevation: float
+    distance: float
+
+
+CAMERAS = {
+    "front": CameraSpec(name="front", azimuth=180.0, elevation=-25.0, distance=0.55),
+    "side": CameraSpec(name="side", azimuth=90.0, elevation=-25.0, distance=0.55),
+    "top": CameraSpec(name="top", azimuth=180.0, elevation=-85.0, distance=0.6),
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordParams:
+    """What a rollout records.
+
+    Attributes:
+        cameras: camera names (`front`, `side`, `top`), at most two; empty renders none.
+        image_size: (height, width) of the images.
+        depth: also record depth maps.
+        tactile_grid: (H, W) taxels per fingertip.
+    """
+
+    cameras: tuple[str, ...] = ("front",)
+    image_size: tuple[int, int] = (64, 64)
+    depth: bool = False
+    tactile_grid: tuple[int, int] = (4, 4)
+
+    def __post_init__(self):
+        unknown = [c for c in self.cameras if c not in CAMERAS]
+        if unknown or len(self.cameras) > 2:
+            raise ValueError(
+                f"cameras: got {list(self.cameras)!r} (expected at most two of "
+                f"{', '.join(CAMERAS)})"
+            )

@@ -57,12 +57,8 @@ def test_pinch_projection_engages_and_releases_with_hysteresis(leap):
     np.testing.assert_array_equal(flags, [0, 0, 1, 1, 1, 1, 0, 0])
     tips = forward_points(leap, result.raw[0])
     pinch = np.linalg.norm(tips[:, thumb] - tips[:, index], axis=-1)
-    assert pinch[3] < 0.01 < pinch[0]
-    assert pinch[3] < 0.5 * leap_scale_gap(gaps[3])
-
-
-def leap_scale_gap(gap):
-    return 1.6 * gap
+    # Projected, the pinch closes (target 0.1 mm) instead of copying 1.6 x the 1 cm gap.
+    assert pinch[3] < 0.005 and pinch[0] > 0.05
 
 
 def test_streaming_equals_whole_sequence_and_filter(leap):

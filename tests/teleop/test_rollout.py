@@ -34,7 +34,7 @@ def _run(scene, leap_pack, action, pre, cameras=()):
 
 
 def test_recorded_episode_replays_to_the_same_object_trajectory(box_scene, leap_pack, box_poses):
-    from factory.teleop.rollout import CAMERAS
+    from factory.teleop.types import CAMERAS
 
     action, pre = _closing_action(box_poses)
     first = _run(box_scene, leap_pack, action, pre, cameras=(CAMERAS["front"],))
