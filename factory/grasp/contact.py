@@ -8,8 +8,9 @@ probes' own distance gradients, so force-closure energies can move fingers aroun
 object and not only along it.
 
 Coarse stage: E = w sum_i (d_i - alpha)^2 with d_i the signed distance of contact i.
-Fine stages (§6.1, §6.2): the contact point is the closest point of the contact link's
-collision spheres to the object, held fixed in the link frame between refreshes, and
+Fine stages (§6.1, §6.2): the contact point is the point of the contact link's
+collision geoms (sampled surface points) closest to the object, held fixed in the link
+frame between refreshes, and
 E = w_dist sum_i ||c_i - (p_i^c + alpha n_i^c)||^2 + w_regu sum_i (d_i - alpha)^2, pulling
 it to the coarse stage's surface target p^c offset along that target's outward normal.
 """
@@ -275,10 +276,9 @@ def fine_energy(
 def _fine_points(
     # Model:
     contact_bodyid: wp.array(dtype=int),
-    contact_sphere_adr: wp.array(dtype=int),
-    contact_sphere_num: wp.array(dtype=int),
-    sphere_pos: wp.array(dtype=wp.vec3),
-    sphere_radius: wp.array(dtype=float),
+    surface_adr: wp.array(dtype=int),
+    surface_num: wp.array(dtype=int),
+    surface_pos: wp.array(dtype=wp.vec3),
     # In:
     mesh_in: wp.array(dtype=wp.uint64),
     xpos_in: wp.array2d(dtype=wp.vec3),
@@ -290,38 +290,36 @@ def _fine_points(
     bodyid = contact_bodyid[contactid]
     pos = xpos_in[graspid, bodyid]
     quat = xquat_in[graspid, bodyid]
-    best = float(1.0e10)  # noqa: UP018 (dynamic Warp variable)
+    best = float(_MAX_DIST)  # noqa: UP018 (dynamic Warp variable)
     local = local_out[graspid, contactid]
-    for k in range(contact_sphere_num[contactid]):
-        sphereid = contact_sphere_adr[contactid] + k
-        centre = pos + wp.quat_rotate(quat, sphere_pos[sphereid])
-        d, p, g = surface_distance(mesh_in[graspid], centre)
-        gap = d - sphere_radius[sphereid]
-        if gap < best:
-            best = gap
-            local = sphere_pos[sphereid] - sphere_radius[sphereid] * wp.quat_rotate_inv(quat, g)
+    for k in range(surface_num[contactid]):
+        pointid = surface_adr[contactid] + k
+        x = pos + wp.quat_rotate(quat, surface_pos[pointid])
+        # only a point closer than the best so far can win: bound the search by it
+        hit, d, p, g = surface_distance_within(mesh_in[graspid], x, wp.abs(best) + 1.0e-4)
+        if hit and d < best:
+            best = d
+            local = surface_pos[pointid]
     local_out[graspid, contactid] = local
 
 
 def fine_points(
     contact_bodyid: wp.array,
-    contact_sphere_adr: wp.array,
-    contact_sphere_num: wp.array,
-    sphere_pos: wp.array,
-    sphere_radius: wp.array,
+    surface_adr: wp.array,
+    surface_num: wp.array,
+    surface_pos: wp.array,
     mesh_ids: wp.array,
     xpos: wp.array2d,
     xquat: wp.array2d,
     local: wp.array2d,
 ) -> None:
-    """Refresh each contact's link-frame point: the point of its link's spheres nearest the object.
+    """Refresh each contact's link-frame point: its link's surface point nearest the object.
 
     Args:
         contact_bodyid: (m,) link of each contact.
-        contact_sphere_adr: (m,) first sphere (in a contact-ordered list) of that link.
-        contact_sphere_num: (m,) its number of spheres (0 keeps the current point).
-        sphere_pos: (nlist,) vec3 sphere centres in their link frame, m.
-        sphere_radius: (nlist,) radii, m.
+        surface_adr: (m,) first point of that link in the surface point list.
+        surface_num: (m,) its number of points (0 keeps the current point).
+        surface_pos: (nsurf,) vec3 points on the links' collision geoms, link frame, m.
         mesh_ids: (B,) object meshes.
         xpos: (B, nbody) vec3 body positions from FK.
         xquat: (B, nbody) quat (xyzw) body orientations from FK.
@@ -331,16 +329,7 @@ def fine_points(
     wp.launch(
         _fine_points,
         dim=local.shape,
-        inputs=[
-            contact_bodyid,
-            contact_sphere_adr,
-            contact_sphere_num,
-            sphere_pos,
-            sphere_radius,
-            mesh_ids,
-            xpos,
-            xquat,
-        ],
+        inputs=[contact_bodyid, surface_adr, surface_num, surface_pos, mesh_ids, xpos, xquat],
         outputs=[local],
         device=local.device,
     )

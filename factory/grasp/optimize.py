@@ -8,8 +8,9 @@ read back to the host inside the loop.
 
 Schedule (§6.2, §8.1): `n_coarse` iterations with the model's fingertip pad points and
 the force-closure energy (the QP re-solved every `qp_interval` iterations, warm-started),
-distance target `dist_coarse`; then `n_pregrasp` fine iterations (contact points on the
-contact links' spheres nearest the object, refreshed every `fine_interval` iterations,
+distance target `dist_coarse`; then `n_pregrasp` fine iterations (contact points: the
+points of the contact links' collision geoms nearest the object, refreshed every
+`fine_interval` iterations,
 pulled to the coarse stage's surface targets) whose end is the pre-grasp; then `n_grasp`
 fine iterations with `dist_grasp` whose end is the grasp. Joints are projected into their
 range after every step and the root quaternion renormalised.
@@ -112,10 +113,14 @@ class HandTopology:
         dof_group: (nq,) step group of each qpos entry: 0 translation, 1 rotation, 2 + f finger f.
         ngroup: number of groups.
         pairs: (npair, 2) sphere pairs checked for self-collision.
-        contact_sphere_adr: (m,) first entry of each contact's link in the contact sphere list.
-        contact_sphere_num: (m,) number of spheres of each contact's link.
-        contact_sphere_pos: (nlist, 3) those spheres' centres in their link frame, m.
-        contact_sphere_radius: (nlist,) their radii, m.
+        surface_adr: (m,) first entry of each contact link in the link surface point list.
+        surface_num: (m,) number of surface points of each contact link.
+        surface_pos: (nsurf, 3) points on the contact links' collision geoms, link frame, m.
+        pen_bodyid: (npen,) body of each hand-object penetration probe.
+        pen_pos: (npen, 3) probes in their body frame: the centres of the spheres of every
+            link but the contact links (shrunk to their link's collision geoms), then the
+            contact links' surface points, m.
+        pen_radius: (npen,) probe radii (0 for surface points), m.
 
     """
 
@@ -125,10 +130,84 @@ class HandTopology:
     dof_group: np.ndarray
     ngroup: int
     pairs: np.ndarray
-    contact_sphere_adr: np.ndarray
-    contact_sphere_num: np.ndarray
-    contact_sphere_pos: np.ndarray
-    contact_sphere_radius: np.ndarray
+    surface_adr: np.ndarray
+    surface_num: np.ndarray
+    surface_pos: np.ndarray
+    pen_bodyid: np.ndarray
+    pen_pos: np.ndarray
+    pen_radius: np.ndarray
+
+
+_MAX_SURFACE = 128  # surface points kept per contact link
+
+
+def _rotation(quat: np.ndarray) -> np.ndarray:
+    w, x, y, z = quat
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
+    """Return (n, 3) points on a link's collision geoms, in the link frame, m.
+
+    Meshes give their vertices, boxes their corners, edge midpoints and face centres,
+    spheres and capsules rings of points; at most 128, evenly subsampled. These are the
+    candidates of the fine contact point (reference §6.1: the link's closest point to the
+    object, held fixed in the link frame), so fine contacts lie on the real collision
+    surface, not on the circumscribing spheres.
+    """
+    pts = []
+    ring = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
+    circle = np.stack([np.cos(ring), np.sin(ring), np.zeros(8)], axis=1)
+    for g in np.flatnonzero(model.geom_bodyid == bodyid):
+        kind, size = int(model.geom_type[g]), model.geom_size[g]
+        if model.geom_meshid[g] >= 0:
+            local = np.asarray(model.mesh_vert[model.geom_meshid[g]], np.float64)
+        elif kind == 6:  # box
+            grid = np.stack(np.meshgrid(*[[-1.0, 0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
+            local = grid[np.any(grid != 0.0, axis=1)] * size
+        elif kind in (2, 3):  # sphere, capsule: rings at the equator and +-45 deg, poles
+            r, half = size[0], (size[1] if kind == 3 else 0.0)
+            rings = [circle * r + [0, 0, z] for z in ((-half, 0.0, half) if half else (0.0,))]
+            for sgn in (-1.0, 1.0):
+                rings.append(circle * r * np.sqrt(0.5) + [0, 0, sgn * (half + r * np.sqrt(0.5))])
+                rings.append(np.array([[0.0, 0.0, sgn * (half + r)]]))
+            local = np.concatenate(rings)
+        else:
+            continue
+        pts.append(local @ _rotation(model.geom_quat[g]).T + model.geom_pos[g])
+    if not pts:
+        return np.zeros((0, 3))
+    pts = np.concatenate(pts)
+    if len(pts) > _MAX_SURFACE:
+        pts = pts[np.linspace(0, len(pts) - 1, _MAX_SURFACE).astype(int)]
+    return pts
+
+
+def sphere_slack(model: HandModel) -> np.ndarray:
+    """Return (ns,) the fraction by which each sphere may shrink and still cover its link.
+
+    Fitted spheres circumscribe their link's collision geoms, often by millimetres, which
+    would hold the hand off the object by that much. Per link, all its spheres shrink by
+    the largest common margin that keeps the outermost collision point on the spheres'
+    union (at most half their radius).
+    """
+    slack = np.zeros(model.nsphere)
+    for b in np.unique(model.sphere_bodyid):
+        ids = np.flatnonzero(model.sphere_bodyid == b)
+        pts = link_surface_points(model, int(b))
+        if len(pts) == 0:
+            continue
+        gap = np.linalg.norm(pts[:, None] - model.sphere_pos[ids][None], axis=-1)
+        gap = (gap - model.sphere_radius[ids][None]).min(axis=1)  # signed gap to the union
+        margin = max(-gap.max(), 0.0)
+        slack[ids] = np.minimum(margin / model.sphere_radius[ids], 0.5)
+    return slack
 
 
 def _rest_points(kin: HandKinematics, qpos: np.ndarray, body: np.ndarray, local: np.ndarray):
@@ -189,15 +268,17 @@ def hand_topology(
         ngroup += 1
     rest = _rest_points(kin, model.init_qpos, model.sphere_bodyid, model.sphere_pos)
     pairs = collision_pairs(model.sphere_bodyid, model.body_parentid, rest, model.sphere_radius)
-    adr, num, pos, rad = [], [], [], []
+    adr, num, pos = [], [], []
     for b in contact_bodyid:
-        ids = np.flatnonzero(model.sphere_bodyid == b)
+        pts = link_surface_points(model, int(b))
         adr.append(len(pos))
-        num.append(len(ids))
-        pos.extend(model.sphere_pos[ids])
-        rad.extend(model.sphere_radius[ids])
+        num.append(len(pts))
+        pos.extend(pts)
     if not pos:
-        pos, rad = [np.zeros(3)], [0.0]
+        raise ValueError("contact links have no collision geoms (expected mesh or primitive geoms)")
+    surface_body = np.repeat(contact_bodyid, num)
+    keep = ~np.isin(model.sphere_bodyid, contact_bodyid)
+    pen_sphere_radius = model.sphere_radius * (1.0 - sphere_slack(model))
     return HandTopology(
         contact_bodyid=contact_bodyid,
         contact_pos=model.contact_pos[first].astype(np.float32),
@@ -205,10 +286,12 @@ def hand_topology(
         dof_group=dof_group,
         ngroup=ngroup,
         pairs=pairs,
-        contact_sphere_adr=np.asarray(adr, np.int32),
-        contact_sphere_num=np.asarray(num, np.int32),
-        contact_sphere_pos=np.asarray(pos, np.float32),
-        contact_sphere_radius=np.asarray(rad, np.float32),
+        surface_adr=np.asarray(adr, np.int32),
+        surface_num=np.asarray(num, np.int32),
+        surface_pos=np.asarray(pos, np.float32),
+        pen_bodyid=np.concatenate([model.sphere_bodyid[keep], surface_body]).astype(np.int32),
+        pen_pos=np.concatenate([model.sphere_pos[keep], np.asarray(pos)]).astype(np.float32),
+        pen_radius=np.concatenate([pen_sphere_radius[keep], np.zeros(len(pos))]).astype(np.float32),
     )
 
 
@@ -272,10 +355,16 @@ class GraspOptimizer:
         self._contact_body1 = wp.array(top.contact_bodyid, dtype=int, device=d)
         self._pad = wp.array(np.tile(top.contact_pos, (B, 1, 1)), dtype=wp.vec3, device=d)
         self._fine_local = wp.zeros((B, m), dtype=wp.vec3, device=d)
-        self._cs_adr = wp.array(top.contact_sphere_adr, dtype=int, device=d)
-        self._cs_num = wp.array(top.contact_sphere_num, dtype=int, device=d)
-        self._cs_pos = wp.array(top.contact_sphere_pos, dtype=wp.vec3, device=d)
-        self._cs_radius = wp.array(top.contact_sphere_radius, dtype=float, device=d)
+        self._surf_adr = wp.array(top.surface_adr, dtype=int, device=d)
+        self._surf_num = wp.array(top.surface_num, dtype=int, device=d)
+        self._surf_pos = wp.array(top.surface_pos, dtype=wp.vec3, device=d)
+        npen = len(top.pen_radius)
+        self._pen_body = wp.array(top.pen_bodyid, dtype=int, device=d)
+        self._pen_pos = wp.array(top.pen_pos, dtype=wp.vec3, device=d)
+        self._pen_radius = wp.array(top.pen_radius, dtype=float, device=d)
+        self.pen_points = wp.zeros((B, npen), dtype=wp.vec3, device=d, requires_grad=True)
+        self._pen_grad = wp.zeros((B, npen), dtype=wp.vec3, device=d)
+        self._pen_dist = wp.zeros((B, npen), dtype=float, device=d)
         self.qpos = wp.zeros((B, model.nq), dtype=float, device=d, requires_grad=True)
         self.xpos = wp.zeros((B, model.nbody), dtype=wp.vec3, device=d, requires_grad=True)
         self.xquat = wp.zeros((B, model.nbody), dtype=wp.quat, device=d, requires_grad=True)
@@ -283,7 +372,6 @@ class GraspOptimizer:
         self.centres = wp.zeros((B, ns), dtype=wp.vec3, device=d, requires_grad=True)
         self._contact_grad = wp.zeros((B, m), dtype=wp.vec3, device=d)
         self._centre_grad = wp.zeros((B, ns), dtype=wp.vec3, device=d)
-        self._sphere_dist = wp.zeros((B, ns), dtype=float, device=d)
         self.dist = wp.zeros((B, m), dtype=float, device=d)
         self.closest = wp.zeros((B, m), dtype=wp.vec3, device=d)
         self._dgrad = wp.zeros((B, m), dtype=wp.vec3, device=d)
@@ -322,6 +410,9 @@ class GraspOptimizer:
             self.kin.transform_points(
                 self.xpos, self.xquat, self._sphere_body, self._sphere_pos, out=self.centres
             )
+            self.kin.transform_points(
+                self.xpos, self.xquat, self._pen_body, self._pen_pos, out=self.pen_points
+            )
         probe(
             self._mesh,
             self.contacts,
@@ -342,17 +433,17 @@ class GraspOptimizer:
         self.pen_depth.fill_(-1.0)
         self.spen_depth.fill_(-1.0)
         object_penetration(
-            self._sphere_radius,
+            self._pen_radius,
             self._mesh,
             self._box_lower,
             self._box_upper,
-            self.centres,
+            self.pen_points,
             o.pen_margin,
             o.w_pen,
-            self._sphere_dist,
+            self._pen_dist,
             self.e_pen,
             self.pen_depth,
-            self._centre_grad,
+            self._pen_grad,
         )
         self_penetration(
             self._pairs,
@@ -370,6 +461,7 @@ class GraspOptimizer:
         tape = self._pose(local, smooth=stage == 0)
         self._contact_grad.zero_()
         self._centre_grad.zero_()
+        self._pen_grad.zero_()
         self.e_dist.zero_()
         self.e_regu.zero_()
         if stage == 0:
@@ -402,7 +494,13 @@ class GraspOptimizer:
                 self._contact_grad,
             )
         self._collisions()
-        tape.backward(grads={self.contacts: self._contact_grad, self.centres: self._centre_grad})
+        tape.backward(
+            grads={
+                self.contacts: self._contact_grad,
+                self.centres: self._centre_grad,
+                self.pen_points: self._pen_grad,
+            }
+        )
         scale = o.decay ** (it // o.decay_every)
         wp.launch(
             _step,
@@ -425,10 +523,9 @@ class GraspOptimizer:
     def _refresh_fine(self) -> None:
         fine_points(
             self._contact_body1,
-            self._cs_adr,
-            self._cs_num,
-            self._cs_pos,
-            self._cs_radius,
+            self._surf_adr,
+            self._surf_num,
+            self._surf_pos,
             self._mesh,
             self.xpos,
             self.xquat,
@@ -462,7 +559,7 @@ class GraspOptimizer:
         self._box_lower.assign(wp.array(objects.lower.astype(np.float32), dtype=wp.vec3, device=d))
         self._box_upper.assign(wp.array(objects.upper.astype(np.float32), dtype=wp.vec3, device=d))
         self._velocity.zero_()
-        self._sphere_dist.fill_(-1.0)
+        self._pen_dist.fill_(-1.0)
         self.dist.fill_(10.0)
         if self.fc.qp is not None:
             self.fc.qp.reset()
@@ -502,6 +599,7 @@ class GraspOptimizer:
         self._tape.reset()
         self._contact_grad.zero_()
         self._centre_grad.zero_()
+        self._pen_grad.zero_()
         self._collisions()
         # the BODex QP at the grasp, for the reported forces and energy
         qp, fc = self.report_qp, self.fc

@@ -25,7 +25,6 @@ from __future__ import annotations
 import copy
 import logging
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,6 +40,7 @@ from factory.sim.types import (
     Schedule,
     SimHand,
     SimObject,
+    WarpJob,
 )
 
 logger = logging.getLogger(__name__)
@@ -131,35 +131,23 @@ class _Stepper:
 
 
 def _check_overflow(d, naconmax: int, njmax: int, what: str) -> None:
+    """Warn when MJWarp dropped contacts or constraint rows (results then drift from C)."""
+    import mujoco_warp as mjw
+
     nacon = int(d.nacon.numpy()[0])
     nefc = int(d.nefc.numpy().max())
-    if nacon > naconmax or nefc > njmax:
+    flags = np.bitwise_or.reduce(d.overflow.numpy()) & ~int(mjw.OverflowType.ITERATIONS)
+    if nacon > naconmax or nefc > njmax or flags:
         logger.warning(
-            "%s: mujoco_warp buffers overflowed (contacts %d > %d or constraint rows %d > %d); "
-            "results may differ from MuJoCo C",
+            "%s: mujoco_warp buffers overflowed (%s; contacts %d of %d, constraint rows %d of "
+            "%d); results may differ from MuJoCo C",
             what,
+            mjw.OverflowType(int(flags)).name,
             nacon,
             naconmax,
             nefc,
             njmax,
         )
-
-
-@dataclass(frozen=True, kw_only=True)
-class WarpJob:
-    """One object's grasps for the MJWarp backend.
-
-    Attributes:
-        obj: the object (its pieces go into the bank model).
-        scene: the object's own simulation scene (mass properties, buffer sizing).
-        schedule: the grasps' drive targets.
-        squeeze_qpos: (ngrasp, nq_hand) squeeze poses.
-    """
-
-    obj: SimObject
-    scene: Scene
-    schedule: Schedule
-    squeeze_qpos: np.ndarray
 
 
 # Per-body and per-dof fields that differ between the objects of a bank (MJWarp batches them

@@ -357,3 +357,20 @@ class Schedule:
     qpos0: np.ndarray
     ctrl0: np.ndarray
     object_pose0: np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class WarpJob:
+    """One object's grasps for the MJWarp backend.
+
+    Attributes:
+        obj: the object (its pieces go into the bank model).
+        scene: the object's own simulation scene (mass properties, buffer sizing).
+        schedule: the grasps' drive targets.
+        squeeze_qpos: (ngrasp, nq_hand) squeeze poses.
+    """
+
+    obj: SimObject
+    scene: Scene
+    schedule: Schedule
+    squeeze_qpos: np.ndarray

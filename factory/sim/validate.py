@@ -29,6 +29,7 @@ from factory.sim.types import (
     SimHand,
     SimObject,
     Validation,
+    WarpJob,
 )
 
 logger = logging.getLogger(__name__)
@@ -85,7 +86,7 @@ def _simulate(
         from factory.sim import backend_warp
 
         warp_jobs = [
-            backend_warp.WarpJob(obj=obj, scene=scene, schedule=schedule, squeeze_qpos=squeeze)
+            WarpJob(obj=obj, scene=scene, schedule=schedule, squeeze_qpos=squeeze)
             for obj, (scene, schedule, squeeze) in zip(objs, jobs, strict=True)
         ]
         return backend_warp.simulate_many(hand, warp_jobs, protocol, device=device)

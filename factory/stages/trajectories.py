@@ -56,8 +56,10 @@ class TrajectoriesParams:
         overshoot_prob: probability of an overshoot and correction.
         lift_height: lift, m.
         hold_s: hold after the lift, s.
-        keypoint_noise: tracking noise std of the synthetic human keypoints, m (half of
-            it as a per-operator keypoint bias).
+        keypoint_noise: per-frame noise std of the synthetic human keypoints, m (half of
+            it again as a per-operator keypoint bias). The default is a well-filtered
+            tracker: with the floating object untouched by gravity until the lift, 1 mm
+            of per-frame jitter already knocks about half the grasps loose.
         lpf_alpha: DexPilot low-pass coefficient (1 = no filter).
         project_dist: DexPilot pinch projection threshold, m (0 = off). Half the
             paper-library 3 cm by default: a synthesised operator closes on an object, and
@@ -85,7 +87,7 @@ class TrajectoriesParams:
     overshoot_prob: float = 0.2
     lift_height: float = 0.1
     hold_s: float = 1.0
-    keypoint_noise: float = 0.001
+    keypoint_noise: float = 0.0003
     lpf_alpha: float = 0.2
     project_dist: float = 0.015
     escape_dist: float = 0.025

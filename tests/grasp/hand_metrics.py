@@ -1,8 +1,13 @@
-"""Independent grasp metrics for the tests: analytic signed distances at FK'd spheres."""
+"""Independent grasp metrics for the tests: analytic signed distances at FK'd hand points.
+
+Fingertip links are measured at points of their collision geoms (the links the contacts
+are on), every other link at its collision spheres shrunk onto its collision geoms.
+"""
 
 import numpy as np
 import warp as wp
 
+from factory.grasp.optimize import link_surface_points, sphere_slack
 from factory.hands import HandKinematics
 
 
@@ -15,25 +20,31 @@ def sdf(shape: tuple, x: np.ndarray) -> np.ndarray:
     return outside + np.minimum(q.max(axis=-1), 0.0)
 
 
-def sphere_gaps(pack, shape, qpos: np.ndarray) -> np.ndarray:
-    """Return (B, ns) signed gaps (distance - radius) of the hand's spheres to the object, m."""
-    m = pack.model
-    kin = HandKinematics(m, "cpu")
+def _world(pack, qpos, body, local):
+    kin = HandKinematics(pack.model, "cpu")
     xpos, xquat = kin.forward(wp.array(np.asarray(qpos, np.float32), dtype=float))
-    centres = kin.transform_points(xpos, xquat, m.sphere_bodyid, m.sphere_pos).numpy()
-    return sdf(shape, centres) - m.sphere_radius[None]
+    return kin.transform_points(xpos, xquat, np.asarray(body), np.asarray(local)).numpy()
+
+
+def _tips(pack, shape, qpos):
+    m = pack.model
+    out = []
+    for tip in m.fingertip_bodyid:
+        pts = link_surface_points(m, int(tip))
+        out.append(sdf(shape, _world(pack, qpos, np.full(len(pts), tip), pts)))  # (B, n)
+    return out
 
 
 def penetration(pack, shape, qpos) -> np.ndarray:
-    """Return (B,) deepest sphere penetration, m (0 when none)."""
-    return np.maximum(-sphere_gaps(pack, shape, qpos).min(axis=1), 0.0)
+    """Return (B,) deepest penetration of the hand into the object, m (0 when none)."""
+    m = pack.model
+    keep = ~np.isin(m.sphere_bodyid, m.fingertip_bodyid)
+    c = _world(pack, qpos, m.sphere_bodyid[keep], m.sphere_pos[keep])
+    radius = (m.sphere_radius * (1.0 - sphere_slack(m)))[keep]  # fitted to the link geoms
+    gaps = [sdf(shape, c) - radius[None], *_tips(pack, shape, qpos)]
+    return np.maximum(-np.concatenate(gaps, axis=1).min(axis=1), 0.0)
 
 
 def contact_distance(pack, shape, qpos) -> np.ndarray:
-    """Return (B, nfinger) distance of each fingertip link's spheres to the object, m."""
-    m = pack.model
-    gaps = sphere_gaps(pack, shape, qpos)
-    out = np.zeros((len(qpos), m.nfinger))
-    for f, tip in enumerate(m.fingertip_bodyid):
-        out[:, f] = np.maximum(gaps[:, m.sphere_bodyid == tip].min(axis=1), 0.0)
-    return out
+    """Return (B, nfinger) distance of each fingertip link's collision surface to the object, m."""
+    return np.stack([np.maximum(d.min(axis=1), 0.0) for d in _tips(pack, shape, qpos)], axis=1)

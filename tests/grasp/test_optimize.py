@@ -103,7 +103,7 @@ def test_topology_takes_each_fingers_pad_and_groups_joints_per_finger(leap):
     assert len(top.contact_bodyid) == m.nfinger
     assert top.pressure == (((0, 1, 2, 3), 1.0), ((0, 1), 0.4), ((3,), 0.5))
     assert set(top.dof_group[7:]) == {2, 3, 4, 5}  # four finger chains, no stray joints
-    assert np.all(top.contact_sphere_num > 0)
+    assert np.all(top.surface_num > 0)
 
 
 def test_topology_errors_name_the_finger(leap):

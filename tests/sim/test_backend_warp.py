@@ -57,7 +57,8 @@ def test_bank_gives_each_world_its_object(leap, box, good_grasp, tmp_path):
     import trimesh
 
     from factory.sim import SimObject
-    from factory.sim.backend_warp import _FAR, WarpJob, _Bank
+    from factory.sim.backend_warp import _FAR, _Bank
+    from factory.sim.types import WarpJob
 
     path = tmp_path / "big.obj"
     trimesh.creation.box((0.08, 0.08, 0.08)).export(path)
@@ -67,7 +68,9 @@ def test_bank_gives_each_world_its_object(leap, box, good_grasp, tmp_path):
     for obj in (box, big):
         scene = build_scene(leap, obj, p)
         schedule = make_schedule(scene, good_grasp, p, np.array([0, 0, 0, 1.0, 0, 0, 0]))
-        jobs.append(WarpJob(obj=obj, scene=scene, schedule=schedule, squeeze_qpos=good_grasp.squeeze))
+        jobs.append(
+            WarpJob(obj=obj, scene=scene, schedule=schedule, squeeze_qpos=good_grasp.squeeze)
+        )
     bank = _Bank(leap, jobs, p)
     m = bank.model(np.array([1, 0, 1]))
     body = bank.scene.object_bodyid

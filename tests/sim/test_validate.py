@@ -102,3 +102,15 @@ def test_missing_joint_and_unknown_backend_errors(leap, box, good_grasp):
     with pytest.raises(ValueError) as err:
         validate(leap, [(box, good_grasp)], get_preset("factory"), backend="mjx")
     assert str(err.value) == "unknown backend 'mjx' (expected mujoco, mujoco_warp, loop)"
+
+
+def test_rollout_equals_loop_on_mixed_outcomes(leap, box, agreement_grasps):
+    """Failing grasps take the probe path (rollout to the first check, survivors re-run)."""
+    p = get_preset("dexgraspbench")
+    [a] = validate(leap, [(box, agreement_grasps)], p, backend="mujoco", nthread=2)
+    [b] = validate(leap, [(box, agreement_grasps)], p, backend="loop")
+    assert 0 < a.success.sum() < len(a.success)
+    np.testing.assert_array_equal(a.success_dir, b.success_dir)
+    np.testing.assert_array_equal(a.fail_reason, b.fail_reason)
+    np.testing.assert_array_equal(a.delta_pos, b.delta_pos)
+    np.testing.assert_array_equal(a.delta_angle_deg, b.delta_angle_deg)

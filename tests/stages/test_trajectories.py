@@ -135,3 +135,29 @@ def test_params_errors():
     with pytest.raises(ValueError) as err:
         TrajectoriesParams(speed=(0.5, 0.2))
     assert str(err.value) == "speed: got [0.5, 0.2] (expected 0 <= min <= max)"
+
+
+def test_retarget_mode_writes_joint_targets(tmp_path):
+    from factory.hands import load_hand
+    from factory.teleop.keypoints import HumanHandParams, humanize, robot_keypoints
+
+    pack = load_hand("leap")
+    q = np.linspace(0.1, 0.5, 10)[:, None] * np.ones(len(pack.joint_names))
+    kp, _ = humanize(
+        robot_keypoints(pack.model, q)[None], HumanHandParams(), np.random.default_rng(0)
+    )
+    (tmp_path / "rec").mkdir()
+    np.savez(tmp_path / "rec" / "take1.npz", keypoints=kp[0], t=np.arange(10) / 15.0)
+    upstream = Upstreams([])
+    upstream.pipeline_dir = tmp_path
+    params = TrajectoriesParams(mode="retarget", recordings="rec/*.npz")
+    stage = TrajectoriesStage()
+    plans = stage.plan(upstream, params)
+    stage.run(plans, upstream, params, _Ctx(tmp_path))
+    out = tmp_path / "out" / "take1"
+    with np.load(out / "episodes" / "0000.npz") as z:
+        assert z["action"].shape == (10, 7 + len(pack.joint_names))
+        np.testing.assert_allclose(z["t"], np.arange(10) / 15.0)
+        assert [str(n) for n in z["joint_names"]] == list(pack.joint_names)
+    listing = json.loads((out / "episodes.json").read_text())
+    assert listing["episodes"][0]["source"] == "take1.npz"
