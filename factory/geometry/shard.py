@@ -121,7 +121,9 @@ def _base(shard: str, source: ObjectSource, scale: float) -> dict[str, Any]:
         "source": {
             "kind": str(source.kind),
             "description": source.description,
-            "files": [str(p) for p in source.files],
+            # names only: the content is in the shard's key, and absolute paths would make
+            # the bytes depend on where the checkout lives
+            "files": [p.name for p in source.files],
         },
         "license": source.license,
     }
