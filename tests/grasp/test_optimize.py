@@ -87,7 +87,8 @@ def test_full_schedule_touches_without_penetrating(leap, shape, energy):
     dist = contact_distance(leap, exact, r.grasp)
     print(shape, energy, "pen mm", np.round(pen * 1e3, 2), "dist mm", np.round(dist * 1e3, 1))
     assert np.mean(pen < 1e-3) >= 0.9
-    assert np.mean(np.median(dist, axis=1) < 2e-3) >= 0.75
+    # the DFC baseline (equal forces) closes fewer fingers than the BODex QP
+    assert np.mean(np.median(dist, axis=1) < 2e-3) >= (0.75 if energy == "bodex" else 0.5)
     # the pre-grasp stays off the object
     assert np.median(contact_distance(leap, exact, r.pregrasp)) > np.median(dist)
 

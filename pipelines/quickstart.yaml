@@ -1,0 +1,33 @@
+# The README's quickstart: a few procedural and household objects, LEAP grasps, validation
+# under the factory preset, teleop-style episodes, an MCAP dataset and a report. Runs on CPU
+# in minutes; add `--device cuda` on a GPU machine and raise n_seeds.
+name: quickstart
+seed: 0
+outputs: ../outputs/quickstart
+stages:
+  - id: objects
+    uses: objects
+    with:
+      sources: ["procedural:4", "household:[mug, banana]"]
+      scales: [0.08]
+      coacd_mcts_iterations: 30
+      coacd_resolution: 1000
+      coacd_max_convex_hull: 32
+  - id: grasps
+    uses: grasps
+    needs: [objects]
+    with: {hand: leap, n_seeds: 16}
+  - id: validate
+    uses: validate
+    needs: [grasps, objects]
+    with: {protocol: factory}
+  - id: trajectories
+    uses: trajectories
+    needs: [objects, grasps, validate]
+    with: {max_episodes: 4, cameras: [front], image_size: [64, 64]}
+  - id: export
+    uses: export
+    needs: [trajectories, objects, grasps, validate]
+  - id: stats
+    uses: stats
+    needs: [objects, grasps, validate, trajectories, export]
