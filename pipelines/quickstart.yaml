@@ -3,7 +3,7 @@
 # in minutes; add `--device cuda` on a GPU machine and raise n_seeds.
 name: quickstart
 seed: 0
-outputs: ../outputs/quickstart
+outputs: outputs/quickstart
 stages:
   - id: objects
     uses: objects

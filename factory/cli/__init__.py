@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import pkgutil
 import sys
 import traceback
@@ -60,6 +61,8 @@ def _configure_logging(verbose: bool) -> None:
     handler.setFormatter(_Formatter(verbose))
     root.addHandler(handler)
     root.setLevel(logging.DEBUG if verbose else logging.INFO)
+    # PyOpenGL announces at INFO that its optional accelerator is missing
+    logging.getLogger("OpenGL").setLevel(logging.DEBUG if verbose else logging.WARNING)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -94,8 +97,21 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _default_gl_backend() -> None:
+    """Pick MuJoCo's offscreen GL backend before anything imports mujoco.
+
+    MuJoCo reads `MUJOCO_GL` once, at import; without a display its default (GLFW) cannot
+    render. EGL needs a GPU driver; OSMesa (Debian's libosmesa6, installed by setup.sh)
+    renders on any CPU. Spawned workers inherit the choice through the environment.
+    """
+    if "MUJOCO_GL" in os.environ or os.environ.get("DISPLAY"):
+        return
+    os.environ["MUJOCO_GL"] = "egl" if os.path.exists("/dev/nvidia0") else "osmesa"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the `factory` command line; return the exit code."""
+    _default_gl_backend()
     args = _parser().parse_args(argv)
     verbose = bool(getattr(args, "verbose", False))
     _configure_logging(verbose)

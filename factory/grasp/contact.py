@@ -80,6 +80,7 @@ def surface_distance(mesh: wp.uint64, x: wp.vec3):
 def _probe(
     # In:
     mesh_in: wp.array(dtype=wp.uint64),
+    length_in: wp.array(dtype=float),
     point_in: wp.array2d(dtype=wp.vec3),
     h: float,
     smooth: int,
@@ -124,6 +125,7 @@ def _probe(
 
 def probe(
     mesh_ids: wp.array,
+    length: wp.array,
     points: wp.array2d,
     h: float,
     dist: wp.array2d,
@@ -137,6 +139,8 @@ def probe(
 
     Args:
         mesh_ids: (B,) uint64 object mesh of each grasp.
+        length: (B,) object size L (half the OBB diagonal), m: beyond 3 h from the surface
+            the normal is the distance gradient and its Jacobian that of a ball of radius L.
         points: (B, m) vec3 world points, m.
         h: probe spacing of the smoothed normal, m.
         dist: (B, m) in/out: the points' last signed distance (bounds the search; fill
@@ -152,7 +156,7 @@ def probe(
     wp.launch(
         _probe,
         dim=points.shape,
-        inputs=[mesh_ids, points, h, int(smooth)],
+        inputs=[mesh_ids, length, points, h, int(smooth)],
         outputs=[dist, closest, grad, normal, normal_jac],
         device=points.device,
     )

@@ -138,7 +138,7 @@ class HandTopology:
     pen_radius: np.ndarray
 
 
-_MAX_SURFACE = 128  # surface points kept per contact link
+_MAX_SURFACE = 32  # surface points kept per contact link (farthest-point subsampled)
 
 
 def _rotation(quat: np.ndarray) -> np.ndarray:
@@ -156,7 +156,8 @@ def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
     """Return (n, 3) points on a link's collision geoms, in the link frame, m.
 
     Meshes give their vertices, boxes their corners, edge midpoints and face centres,
-    spheres and capsules rings of points; at most 128, evenly subsampled. These are the
+    spheres and capsules rings of points; at most 32, spread by farthest-point sampling
+    (each is a penetration probe every step). These are the
     candidates of the fine contact point (reference §6.1: the link's closest point to the
     object, held fixed in the link frame), so fine contacts lie on the real collision
     surface, not on the circumscribing spheres.
@@ -184,9 +185,15 @@ def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
     if not pts:
         return np.zeros((0, 3))
     pts = np.concatenate(pts)
-    if len(pts) > _MAX_SURFACE:
-        pts = pts[np.linspace(0, len(pts) - 1, _MAX_SURFACE).astype(int)]
-    return pts
+    if len(pts) <= _MAX_SURFACE:
+        return pts
+    # farthest-point sampling from the point farthest from the centroid: deterministic
+    chosen = [int(np.argmax(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))]
+    gap = np.linalg.norm(pts - pts[chosen[0]], axis=1)
+    while len(chosen) < _MAX_SURFACE:
+        chosen.append(int(np.argmax(gap)))
+        gap = np.minimum(gap, np.linalg.norm(pts - pts[chosen[-1]], axis=1))
+    return pts[chosen]
 
 
 def sphere_slack(model: HandModel) -> np.ndarray:
@@ -415,6 +422,7 @@ class GraspOptimizer:
             )
         probe(
             self._mesh,
+            self._length,
             self.contacts,
             PROBE,
             self.dist,

@@ -8,6 +8,7 @@ the batch, then commit each shard through the store. Results come back as `Outco
 from __future__ import annotations
 
 import concurrent.futures as cf
+import importlib.util
 import logging
 import os
 import queue
@@ -115,6 +116,21 @@ def _message(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
 
 
+def _quiet_warp(device: str) -> None:
+    """Keep Warp's banner and per-module load lines (printed, not logged) out of run logs.
+
+    Only under `-v` (root logger at DEBUG) do they stay; on a CPU device Warp's warning that
+    no CUDA driver exists is noise too.
+    """
+    if logging.getLogger().getEffectiveLevel() <= logging.DEBUG:
+        return
+    if importlib.util.find_spec("warp") is None:
+        return
+    import warp
+
+    warp.config.log_level = warp.LOG_WARNING if device.startswith("cuda") else warp.LOG_ERROR
+
+
 def run_task(task: Task, progress: Any = None) -> list[Outcome]:
     """Run one batch and commit each of its shards.
 
@@ -128,6 +144,7 @@ def run_task(task: Task, progress: Any = None) -> list[Outcome]:
     if progress is None:
         progress = _QueueProgress(_WORKER_QUEUE, task.stage_id) if _WORKER_QUEUE else None
     progress = progress or _NullProgress()
+    _quiet_warp(task.device)
     store = Store(task.root)
     ctx = Context(task.stage_id, task.seed, task.device, task.pipeline_dir, store, progress)
     start = time.perf_counter()
@@ -181,6 +198,8 @@ def _init_worker(progress_queue: Any, level: int, parent: int) -> None:
     global _WORKER_QUEUE
     _WORKER_QUEUE = progress_queue
     logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr)
+    # PyOpenGL announces at INFO that its optional accelerator is missing
+    logging.getLogger("OpenGL").setLevel(logging.WARNING if level > logging.DEBUG else level)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
 

@@ -20,7 +20,7 @@ def _probe(mesh, pts):
         wp.full((B, m), np.nan, dtype=wp.vec3),
         wp.full((B, m), np.nan, dtype=wp.mat33),
     ]
-    probe(ids, wp.array(pts, dtype=wp.vec3), 0.01, *out)
+    probe(ids, wp.full(B, R, dtype=float), wp.array(pts, dtype=wp.vec3), 0.01, *out)
     return [a.numpy().astype(np.float64) for a in out]
 
 

@@ -37,7 +37,7 @@ class _Setup:
 
     def energy(self, c, solve=False):
         pts = wp.array(c, dtype=wp.vec3)
-        probe(self.ids, pts, 0.01, self.d, self.p, self.g, self.n, self.J)
+        probe(self.ids, self.length, pts, 0.01, self.d, self.p, self.g, self.n, self.J)
         if solve:
             self.fc.solve(pts, self.d, self.n, self.centre, self.length)
         self.grad.zero_()
