@@ -7,7 +7,8 @@ results = synthesize(pack, objects, SynthesisOptions(n_seeds=64), rngs, "cuda:0"
 
 Only the light types are re-exported here, so that `factory.stages.grasps` can build its
 params without importing Warp; the phases are the modules `wrench`, `qp`, `bodex`, `dfc`,
-`tdg`, `energy`, `contact`, `penetration`, `seed`, `optimize`, `squeeze`, `synthesize`.
+`tdg`, `energy`, `contact`, `penetration`, `seed`, `optimize`, `squeeze`, `synthesize`,
+`io` (the `grasps.npz` artifact).
 """
 
 from factory.grasp.types import Energy as Energy

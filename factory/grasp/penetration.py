@@ -1,16 +1,17 @@
 """Hand-object and self penetration of the hand's collision spheres, with gradients.
 
-Depth of a sphere (centre s, radius r) in the object: delta = r - d(s), d the signed
-distance; of a sphere pair: delta = r_a + r_b - ||s_a - s_b||. Both costs use cuRobo's
+Depth of a probe sphere (centre s, radius r; r = 0 for the points on the fingertip links'
+collision geoms that the optimiser uses there) in the object: delta = r - d(s), d the
+signed distance; of a sphere pair: delta = r_a + r_b - ||s_a - s_b||. Both costs use cuRobo's
 activation (reference §8.5): with x = delta + eta, phi = 0 for x <= 0, x^2 / (2 eta) for
 0 < x <= eta, x - eta / 2 beyond (eta = 0 gives the hinge max(delta, 0)).
 
 Spheres farther from the object's bounding box than r + eta are skipped (exact: the
 box distance bounds the object distance from below). The other queries are bounded
-(`contact.FAR`): a sphere whose last distance was more
-than r + eta + FAR outside only searches the surface within r + eta + FAR (one optimiser
-step moves no point by FAR, so a miss still means "outside and inactive"); the others
-search within |last distance| + FAR. Bounded BVH searches are most of the speed.
+(`contact.FAR`): a sphere whose last distance was more than r + eta + FAR outside only
+searches the surface within r + eta + FAR (one optimiser step moves no point by FAR, so
+a miss still means "outside and inactive"); the others search within
+|last distance| + FAR. Bounded BVH searches are most of the speed.
 """
 
 from __future__ import annotations

@@ -19,8 +19,6 @@ import numpy as np
 from factory.grasp.types import SynthesisOptions
 from factory.pipeline.stage import RunContext, ShardPlan, Stage, Upstream, register
 
-GRASPS_NPZ = "grasps.npz"
-
 
 @dataclass(frozen=True, kw_only=True)
 class GraspParams(SynthesisOptions):
@@ -51,23 +49,6 @@ def _pack_files(hand: str) -> tuple[Path, ...]:
     return (path,) if path.is_file() else ()
 
 
-def empty_grasps(nq: int, ncontact: int, joint_names: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """Return the arrays of a `grasps.npz` with no grasps (a rejected object)."""
-    out = {
-        "pregrasp": np.zeros((0, nq)),
-        "grasp": np.zeros((0, nq)),
-        "squeeze": np.zeros((0, nq)),
-        "joint_names": np.array(joint_names),
-        "contact_pos": np.zeros((0, ncontact, 3)),
-        "contact_normal": np.zeros((0, ncontact, 3)),
-        "qp_force": np.zeros((0, 6, ncontact, 3)),
-        "seed_index": np.zeros(0, np.int64),
-    }
-    for term in ("fc", "qp", "dist", "pen", "spen"):
-        out[f"energy_{term}"] = np.zeros(0)
-    return out
-
-
 @register("grasps")
 class GraspStage(Stage):
     """Synthesise pre-grasp, grasp and squeeze poses for every object shard."""
@@ -96,6 +77,7 @@ class GraspStage(Stage):
         """Optimise all non-rejected shards of the batch together and write their npz files."""
         from factory.geometry.io import read_obj
         from factory.geometry.shard import SURFACE_OBJ, read_record
+        from factory.grasp.io import GRASPS_NPZ, empty_arrays, grasp_arrays, write_npz
         from factory.grasp.synthesize import synthesize
         from factory.grasp.types import GraspObject
         from factory.hands import load_hand
@@ -108,8 +90,8 @@ class GraspStage(Stage):
             folder = objects.dir(shard.name)
             record = read_record(folder)
             if record["rejected"]:
-                empty = empty_grasps(pack.model.nq, pack.model.nfinger, names)
-                np.savez(ctx.out(shard) / GRASPS_NPZ, **empty)
+                empty = empty_arrays(pack.model.nq, pack.model.nfinger, names)
+                write_npz(ctx.out(shard) / GRASPS_NPZ, empty)
                 ctx.progress.advance(params.n_seeds)
                 continue
             surface = read_obj(folder / SURFACE_OBJ)
@@ -123,16 +105,5 @@ class GraspStage(Stage):
             return
         results = synthesize(pack, items, params, rngs, ctx.device)
         for shard, result in zip(todo, results, strict=True):
-            arrays = {
-                "pregrasp": result.pregrasp,
-                "grasp": result.grasp,
-                "squeeze": result.squeeze,
-                "joint_names": np.array(names),
-                "contact_pos": result.contact_pos,
-                "contact_normal": result.contact_normal,
-                "qp_force": result.qp_force,
-                "seed_index": result.seed_index,
-            }
-            arrays |= {f"energy_{k}": v for k, v in result.energy.items()}
-            np.savez(ctx.out(shard) / GRASPS_NPZ, **arrays)
+            write_npz(ctx.out(shard) / GRASPS_NPZ, grasp_arrays(result, names))
             ctx.progress.advance(len(result.grasp))

@@ -1,14 +1,16 @@
 import json
+import zlib
 from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
 
+from factory.grasp.io import GRASPS_NPZ
 from factory.pipeline.context import Upstreams, UpstreamView
 from factory.pipeline.params import build
 from factory.pipeline.stage import ShardPlan
-from factory.stages.grasps import GRASPS_NPZ, GraspParams, GraspStage
+from factory.stages.grasps import GraspParams, GraspStage
 
 
 class _Progress:
@@ -30,7 +32,7 @@ class _Ctx:
         return path
 
     def rng(self, shard: ShardPlan) -> np.random.Generator:
-        return np.random.default_rng(abs(hash(shard.name)) % 2**32)
+        return np.random.default_rng(zlib.crc32(shard.name.encode()))
 
 
 def _upstream(root: Path) -> Upstreams:
@@ -77,6 +79,10 @@ def test_run_writes_the_artifact_and_empty_files_for_rejected(tmp_path):
         assert z["grasp"].shape == (0, nq) and z["qp_force"].shape == (0, 6, 4, 3)
         assert z["energy_qp"].shape == (0,)
     assert ctx.progress.items == 4
+    # same seeds, same bytes
+    first = (tmp_path / "out/ball@0.040" / GRASPS_NPZ).read_bytes()
+    stage.run(stage.plan(upstream, params), upstream, params, ctx)
+    assert (tmp_path / "out/ball@0.040" / GRASPS_NPZ).read_bytes() == first
 
 
 def _errors(data):
