@@ -92,7 +92,7 @@ def _export_grasps(args: argparse.Namespace) -> int:
     import numpy as np
 
     from factory import dataset
-    from factory.dataset import grasp_export
+    from factory.npzio import write_npz
 
     ds = dataset.open(args.path)
     grasps = dict(ds.grasps)
@@ -102,7 +102,7 @@ def _export_grasps(args: argparse.Namespace) -> int:
         grasps = {k: (v if k == "joint_names" else v[keep]) for k, v in grasps.items()}
     suffix = args.output.suffix
     if suffix == ".npz":
-        grasp_export.write(args.output, grasps)
+        write_npz(args.output, grasps, compress=True)
     elif suffix == ".json":
         args.output.write_text(json.dumps({k: v.tolist() for k, v in grasps.items()}) + "\n")
     else:

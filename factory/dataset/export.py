@@ -21,6 +21,7 @@ from factory.dataset.artifacts import read_object, read_trajectory_shard
 from factory.dataset.layout import layout
 from factory.dataset.writer import DatasetWriter, file_sha256, grasp_parts
 from factory.errors import InputError
+from factory.npzio import write_npz
 
 logger = logging.getLogger(__name__)
 
@@ -133,7 +134,7 @@ def export(
     grasp_entry = None
     if grasps:
         arrays = grasp_export.collect(grasps, options.include_failed_grasps)
-        grasp_export.write(out / topics.GRASPS_FILE, arrays)
+        write_npz(out / topics.GRASPS_FILE, arrays, compress=True)
         grasp_entry = {
             "file": topics.GRASPS_FILE,
             "sha256": file_sha256(out / topics.GRASPS_FILE),

@@ -14,9 +14,7 @@ Keys (G grasps, n joints, nfinger fingers):
 
 from __future__ import annotations
 
-import io
 import logging
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -114,18 +112,3 @@ def collect(shards: list[GraspShard], include_failed: bool = False) -> dict[str,
         "grasp export: %d grasps from %d shards", len(out.get("grasp_id", ())), len(shards)
     )
     return out
-
-
-def write(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Write the export as a deflated `.npz` whose bytes depend only on the arrays.
-
-    `np.savez_compressed` stamps each member with the current time; here every member
-    gets the same fixed date and the keys are sorted, so equal grasps give equal files.
-    """
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-        for key, value in sorted(arrays.items()):
-            buffer = io.BytesIO()
-            np.lib.format.write_array(buffer, np.ascontiguousarray(value), allow_pickle=False)
-            info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
-            archive.writestr(info, buffer.getvalue())

@@ -3,15 +3,10 @@
 Keys (DESIGN.md artifact table): `pregrasp`, `grasp`, `squeeze` (B, 7+n) qpos;
 `joint_names` (n,); `energy_<term>` (B,) for `ENERGY_TERMS`; `contact_pos`,
 `contact_normal` (B, m, 3); `qp_force` (B, 6, m, 3); `seed_index` (B,).
-`np.savez` stamps every member with the current time; `write_npz` gives every member a
-fixed date and sorts the keys, so equal results give equal files.
+Written with `factory.npzio.write_npz`, so equal results give equal files.
 """
 
 from __future__ import annotations
-
-import io
-import zipfile
-from pathlib import Path
 
 import numpy as np
 
@@ -49,14 +44,3 @@ def empty_arrays(nq: int, ncontact: int, joint_names: tuple[str, ...]) -> dict[s
         seed_index=np.zeros(0, np.int64),
     )
     return grasp_arrays(empty, joint_names)
-
-
-def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Write an uncompressed `.npz` whose bytes depend only on the arrays."""
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_STORED) as archive:
-        for key, value in sorted(arrays.items()):
-            buffer = io.BytesIO()
-            np.lib.format.write_array(buffer, np.ascontiguousarray(value), allow_pickle=False)
-            archive.writestr(
-                zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0)), buffer.getvalue()
-            )

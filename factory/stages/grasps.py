@@ -10,13 +10,12 @@ optimised together in one launch per energy term.
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from factory.grasp.types import SynthesisOptions
+from factory.hands.source import pack_files
 from factory.pipeline.stage import RunContext, ShardPlan, Stage, Upstream, register
 
 
@@ -38,17 +37,6 @@ class GraspParams(SynthesisOptions):
             raise ValueError(f"got {self.hand!r} (expected hand: a hand pack name or path)")
 
 
-def _pack_files(hand: str) -> tuple[Path, ...]:
-    spec = importlib.util.find_spec("factory.hands")
-    if spec is None or not spec.submodule_search_locations:
-        return ()
-    shipped = Path(next(iter(spec.submodule_search_locations))) / f"{hand}.yaml"
-    if shipped.is_file():
-        return (shipped,)
-    path = Path(hand)
-    return (path,) if path.is_file() else ()
-
-
 @register("grasps")
 class GraspStage(Stage):
     """Synthesise pre-grasp, grasp and squeeze poses for every object shard."""
@@ -61,7 +49,7 @@ class GraspStage(Stage):
     def plan(self, upstream: Upstream, params: GraspParams) -> list[ShardPlan]:
         """Return one shard per upstream objects shard (same name)."""
         objects = upstream.of_type("objects")
-        files = _pack_files(params.hand)
+        files = pack_files(params.hand)
         return [
             ShardPlan(name=name, inputs={objects.id: (name,)}, files=files, items=params.n_seeds)
             for name in objects.shards
@@ -77,10 +65,11 @@ class GraspStage(Stage):
         """Optimise all non-rejected shards of the batch together and write their npz files."""
         from factory.geometry.io import read_obj
         from factory.geometry.shard import SURFACE_OBJ, read_record
-        from factory.grasp.io import GRASPS_NPZ, empty_arrays, grasp_arrays, write_npz
+        from factory.grasp.io import GRASPS_NPZ, empty_arrays, grasp_arrays
         from factory.grasp.synthesize import synthesize
         from factory.grasp.types import GraspObject
         from factory.hands import load_hand
+        from factory.npzio import write_npz
 
         pack = load_hand(params.hand)
         objects = upstream.of_type("objects")

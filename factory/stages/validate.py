@@ -13,14 +13,14 @@ parameters).
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
+from factory.hands.source import pack_files
+from factory.npzio import write_npz
 from factory.pipeline.stage import RunContext, ShardPlan, Stage, Upstream, register
 
 VALIDATION_NPZ = "validation.npz"
@@ -32,7 +32,6 @@ class ValidateParams:
     """Parameters of the validate stage.
 
     Attributes:
-        hand: hand pack name or YAML path (the grasps' hand).
         protocol: validation preset, `factory` (ours) or `dexgraspbench` (the peer's).
         overrides: protocol constant -> value (`{object_mass: 0.03, kp: 1}`), see
             `factory.sim.presets`.
@@ -42,7 +41,6 @@ class ValidateParams:
 
     """
 
-    hand: str = "leap"
     protocol: str = "factory"
     overrides: dict[str, Any] = field(default_factory=dict)
     backend: Literal["auto", "mujoco", "mujoco_warp"] = "auto"
@@ -57,14 +55,9 @@ class ValidateParams:
             raise ValueError(f"threads: got {self.threads!r} (expected int >= 0)")
 
 
-def _pack_files(hand: str) -> tuple[Path, ...]:
-    """Return the hand pack YAML (shipped or a path) so its content enters the keys."""
-    spec = importlib.util.find_spec("factory.hands")
-    shipped = Path(next(iter(spec.submodule_search_locations))) / f"{hand}.yaml"
-    if shipped.is_file():
-        return (shipped,)
-    path = Path(hand)
-    return (path,) if path.is_file() else ()
+def _hand(upstream: Upstream) -> str:
+    """Return the hand of the grasps being validated: one source of truth, the grasps stage."""
+    return upstream.of_type("grasps").params.hand
 
 
 def _backend(params: ValidateParams, device: str) -> str:
@@ -86,7 +79,7 @@ class ValidateStage(Stage):
         """Return one shard per grasps shard, reading it and the objects shard of its name."""
         grasps = upstream.of_type("grasps")
         objects = upstream.of_type("objects")
-        files = _pack_files(params.hand)
+        files = pack_files(_hand(upstream))
         return [
             ShardPlan(name=name, inputs={grasps.id: (name,), objects.id: (name,)}, files=files)
             for name in grasps.shards
@@ -103,7 +96,7 @@ class ValidateStage(Stage):
         from factory.sim import GraspSet, SimObject, describe, get_preset, sim_hand, validate
 
         protocol = get_preset(params.protocol, params.overrides)
-        hand = sim_hand(load_hand(params.hand))
+        hand = sim_hand(load_hand(_hand(upstream)))
         backend = _backend(params, ctx.device)
         grasps_stage, objects_stage = upstream.of_type("grasps"), upstream.of_type("objects")
         meta = {
@@ -173,7 +166,7 @@ def _write(ctx: RunContext, shard: ShardPlan, result, hand, meta: dict[str, Any]
             "delta_angle_deg": result.delta_angle_deg,
         }
     arrays["finger_names"] = np.array([f.name for f in hand.fingers])
-    np.savez(ctx.out(shard) / VALIDATION_NPZ, **arrays)
+    write_npz(ctx.out(shard) / VALIDATION_NPZ, arrays)
     record = meta | {
         "ngrasp": int(len(arrays["success"])),
         "nsuccess": int(arrays["success"].sum()),

@@ -3,11 +3,16 @@
 The cost (retargeting.md §3.2, Handa et al. 2020):
 
     C(q) = 1/2 sum_i s(d_i) ||(r_i(q) - f(d_i) r_hat_i) / u||^2 + gamma ||q||^2
+           + delta ||q - q_prev||^2
 
 over the task vectors of `hand.task_vectors` (palm -> tips, S1 primary -> thumb, S2
 primary -> primary), with switching weights s and distancing function f (§3.4), pinch
 projection with hysteresis (§3.6), the regulariser towards the open hand (§3.8), a warm
-start from the previous unfiltered solution and a first-order low-pass filter (§3.9).
+start from the previous unfiltered solution q_prev and a first-order low-pass filter
+(§3.9). The delta term is dex-retargeting's temporal regulariser (§8.3): fingertip
+targets leave a finger's joints redundant (three flexions for a fingertip in a plane),
+and it keeps the solution on the branch the sequence started on instead of letting
+gamma slide it towards the open hand.
 Vectors are expressed in the operator frame (keypoints carry no fingertip orientation,
 §3.10). The paper solves it with SLSQP; we solve the same bound-constrained nonlinear
 least-squares problem with a projected Levenberg-Marquardt (Gauss-Newton) method, one
@@ -84,9 +89,11 @@ def _cost(
     vec_origin: wp.array(dtype=int),
     vec_task: wp.array(dtype=int),
     gamma: float,
+    delta: float,
     inv_unit2: float,
     # In:
     q_in: wp.array2d(dtype=float),
+    anchor_in: wp.array2d(dtype=float),
     point_in: wp.array2d(dtype=wp.vec3),
     weight_in: wp.array2d(dtype=float),
     target_in: wp.array2d(dtype=wp.vec3),
@@ -101,7 +108,8 @@ def _cost(
         )
         c += 0.5 * weight_in[worldid, k] * wp.dot(e, e) * inv_unit2
     for j in range(q_in.shape[1]):
-        c += gamma * q_in[worldid, j] * q_in[worldid, j]
+        dq = q_in[worldid, j] - anchor_in[worldid, j]
+        c += gamma * q_in[worldid, j] * q_in[worldid, j] + delta * dq * dq
     return c
 
 
@@ -113,9 +121,11 @@ def _normal_equations(
     vec_task: wp.array(dtype=int),
     point_jnt: wp.array2d(dtype=int),
     gamma: float,
+    delta: float,
     inv_unit2: float,
     # In:
     q_in: wp.array2d(dtype=float),
+    anchor_in: wp.array2d(dtype=float),
     point_in: wp.array2d(dtype=wp.vec3),
     jaxis_in: wp.array2d(dtype=wp.vec3),
     janchor_in: wp.array2d(dtype=wp.vec3),
@@ -126,18 +136,23 @@ def _normal_equations(
     hess_out: wp.array3d(dtype=wp.float64),
     grad_out: wp.array2d(dtype=wp.float64),
 ):
-    """Gauss-Newton Hessian J^T S J + 2 gamma I and gradient J^T S e + 2 gamma q.
+    """Gauss-Newton Hessian J^T S J + 2 (gamma + delta) I and gradient J^T S e + 2 gamma q
+    + 2 delta (q - anchor).
 
     Accumulated in float64: projected pinches weigh 400 against gamma, and the normal
     equations are too ill-conditioned for a float32 Cholesky factorisation.
     """
     nq = q_in.shape[1]
     gamma2 = wp.float64(2.0 * gamma)
+    delta2 = wp.float64(2.0 * delta)
     for a in range(nq):
-        grad_out[worldid, a] = gamma2 * wp.float64(q_in[worldid, a])
+        qa = q_in[worldid, a]
+        grad_out[worldid, a] = gamma2 * wp.float64(qa) + delta2 * wp.float64(
+            qa - anchor_in[worldid, a]
+        )
         for b in range(nq):
             hess_out[worldid, a, b] = wp.float64(0.0)
-        hess_out[worldid, a, a] = gamma2
+        hess_out[worldid, a, a] = gamma2 + delta2
     for k in range(vec_origin.shape[0]):
         o = vec_origin[k]
         t = vec_task[k]
@@ -285,10 +300,12 @@ def _solve(
     vec_origin: wp.array(dtype=int),
     vec_task: wp.array(dtype=int),
     gamma: float,
+    delta: float,
     inv_unit2: float,
     n_iters: int,
     tol: float,
     # In:
+    anchor_in: wp.array2d(dtype=float),
     weight_in: wp.array2d(dtype=float),
     target_in: wp.array2d(dtype=wp.vec3),
     # Out (solution_out is read as the start):
@@ -311,10 +328,10 @@ def _solve(
     _fk(worldid, body_parent, body_pos, body_quat, body_jnt, jnt_axis, jnt_pos,
         point_body, point_offset, solution_out, xpos_out, xquat_out, jaxis_out,
         janchor_out, point_out)  # fmt: skip
-    c = _cost(worldid, vec_origin, vec_task, gamma, inv_unit2, solution_out, point_out,
-              weight_in, target_in)  # fmt: skip
-    _normal_equations(worldid, vec_origin, vec_task, point_jnt, gamma, inv_unit2,
-                      solution_out, point_out, jaxis_out, janchor_out, weight_in,
+    c = _cost(worldid, vec_origin, vec_task, gamma, delta, inv_unit2, solution_out, anchor_in,
+              point_out, weight_in, target_in)  # fmt: skip
+    _normal_equations(worldid, vec_origin, vec_task, point_jnt, gamma, delta, inv_unit2,
+                      solution_out, anchor_in, point_out, jaxis_out, janchor_out, weight_in,
                       target_in, jac_out, hess_out, grad_out)  # fmt: skip
     lam = float(1e-3)  # noqa: UP018 (a dynamic Warp variable)
     for _it in range(n_iters):
@@ -325,16 +342,17 @@ def _solve(
         _fk(worldid, body_parent, body_pos, body_quat, body_jnt, jnt_axis, jnt_pos,
             point_body, point_offset, trial_out, xpos_out, xquat_out, jaxis_out,
             janchor_out, point_out)  # fmt: skip
-        ct = _cost(worldid, vec_origin, vec_task, gamma, inv_unit2, trial_out, point_out,
-                   weight_in, target_in)  # fmt: skip
+        ct = _cost(worldid, vec_origin, vec_task, gamma, delta, inv_unit2, trial_out,
+                   anchor_in, point_out, weight_in, target_in)  # fmt: skip
         if ct < c:
             c = ct
             lam = wp.max(lam * 0.2, 1e-7)
             for j in range(nq):
                 solution_out[worldid, j] = trial_out[worldid, j]
-            _normal_equations(worldid, vec_origin, vec_task, point_jnt, gamma, inv_unit2,
-                              solution_out, point_out, jaxis_out, janchor_out, weight_in,
-                              target_in, jac_out, hess_out, grad_out)  # fmt: skip
+            _normal_equations(worldid, vec_origin, vec_task, point_jnt, gamma, delta,
+                              inv_unit2, solution_out, anchor_in, point_out, jaxis_out,
+                              janchor_out, weight_in, target_in, jac_out, hess_out,
+                              grad_out)  # fmt: skip
         else:
             lam = lam * 10.0
     return c
@@ -362,6 +380,7 @@ def _retarget(
     eta1: float,
     eta2: float,
     gamma: float,
+    delta: float,
     w_s1: float,
     w_s2: float,
     project_dist: float,
@@ -396,6 +415,7 @@ def _retarget(
     step_out: wp.array2d(dtype=wp.float64),
     held_out: wp.array2d(dtype=int),
     best_out: wp.array2d(dtype=float),
+    anchor_out: wp.array2d(dtype=float),
     # Out:
     qpos_out: wp.array3d(dtype=float),
     raw_out: wp.array3d(dtype=float),
@@ -432,14 +452,18 @@ def _retarget(
                     f = eta2
             weight_out[worldid, k] = s
             target_out[worldid, k] = operator_rot * (rh * (f / wp.max(d, 1e-9)))
-        # Warm start: the first frame from the open hand, later ones from the last solution.
+        # Warm start: the first frame from the open hand (unless `DexPilot.reset` gave the
+        # robot's joints), later ones from the last solution, which the temporal
+        # regulariser anchors to.
         if started_out[worldid] == 0:
             for j in range(nq):
                 solution_out[worldid, j] = wp.clamp(0.0, jnt_lo[j], jnt_hi[j])
+        for j in range(nq):
+            anchor_out[worldid, j] = solution_out[worldid, j]
         budget = wp.where(started_out[worldid] == 0, n_iters_cold, n_iters)
         c = _solve(worldid, body_parent, body_pos, body_quat, body_jnt, jnt_axis, jnt_pos,
                    jnt_lo, jnt_hi, point_body, point_offset, point_jnt, vec_origin, vec_task,
-                   gamma, inv_unit2, budget, tol, weight_out, target_out,
+                   gamma, delta, inv_unit2, budget, tol, anchor_out, weight_out, target_out,
                    solution_out, trial_out, xpos_out, xquat_out, jaxis_out, janchor_out,
                    point_out, jac_out, hess_out, grad_out, chol_out, step_out, held_out)  # fmt: skip
         jump = c > restart_ratio * prev_cost_out[worldid]
@@ -451,8 +475,8 @@ def _retarget(
                 solution_out[worldid, j] = wp.clamp(0.0, jnt_lo[j], jnt_hi[j])
             c0 = _solve(worldid, body_parent, body_pos, body_quat, body_jnt, jnt_axis, jnt_pos,
                         jnt_lo, jnt_hi, point_body, point_offset, point_jnt, vec_origin,
-                        vec_task, gamma, inv_unit2, n_iters_cold, tol, weight_out,
-                        target_out, solution_out, trial_out, xpos_out, xquat_out, jaxis_out,
+                        vec_task, gamma, delta, inv_unit2, n_iters_cold, tol, anchor_out,
+                        weight_out, target_out, solution_out, trial_out, xpos_out, xquat_out, jaxis_out,
                         janchor_out, point_out, jac_out, hess_out, grad_out, chol_out,
                         step_out, held_out)  # fmt: skip
             if c0 < c:
@@ -544,12 +568,37 @@ class DexPilot:
                 wp.zeros((batch, nq), dtype=wp.float64),
                 wp.zeros((batch, nq), dtype=int),
                 wp.zeros((batch, nq), dtype=float),
+                wp.zeros((batch, nq), dtype=float),
             ]
 
-    def reset(self) -> None:
-        """Forget projection flags, warm start and filter state of every sequence."""
+    def reset(self, qpos: np.ndarray | None = None) -> None:
+        """Forget projection flags, warm start and filter state of every sequence.
+
+        Args:
+            qpos: (B, nq) the robot's joints when tracking starts, rad. Given, the first
+                frame is warm-started from them and the filter starts there, as a rig
+                starts from the hand's current pose (dex-retargeting's `set_qpos`);
+                otherwise the first frame is solved from the open hand.
+
+        Raises:
+            ValueError: `qpos` does not have shape (B, nq).
+        """
         for array in self._state:
             array.zero_()
+        if qpos is None:
+            return
+        if qpos.shape != (self.batch, self.hand.nq):
+            raise ValueError(
+                f"qpos has shape {qpos.shape} (expected ({self.batch}, {self.hand.nq}))"
+            )
+        lo, hi = self.hand.jnt_range.T
+        start = np.clip(qpos, lo, hi).astype(np.float32)
+        _, solution, filtered, started, prev_cost = self._state
+        solution.assign(start)
+        filtered.assign(start)
+        started.fill_(1)
+        # No previous cost to compare with: the first frame never restarts.
+        prev_cost.fill_(np.finfo(np.float32).max)
 
     def retarget(self, human: np.ndarray) -> RetargetResult:
         """Retarget the next T frames of every sequence.
@@ -581,8 +630,9 @@ class DexPilot:
                 wp.zeros((self.batch, nframe), dtype=float),
                 wp.zeros((self.batch, nframe, self.hand.npoint), dtype=int),
             ]
-            constants = [p.beta, p.eta1, p.eta2, p.gamma, p.w_s1, p.w_s2, p.project_dist,
-                         p.escape_dist, p.lpf_alpha, 1.0 / p.length_unit**2, p.n_iters, p.n_iters_cold, p.tol, p.restart_ratio]  # fmt: skip
+            constants = [p.beta, p.eta1, p.eta2, p.gamma, p.delta, p.w_s1, p.w_s2,
+                         p.project_dist, p.escape_dist, p.lpf_alpha, 1.0 / p.length_unit**2,
+                         p.n_iters, p.n_iters_cold, p.tol, p.restart_ratio]  # fmt: skip
             wp.launch(
                 _retarget,
                 dim=self.batch,

@@ -38,6 +38,9 @@ class DexPilotParams:
         eta1: projected length of S1 (primary -> thumb) vectors, m.
         eta2: projected length of S2 (primary -> primary) vectors, m.
         gamma: weight of the regulariser gamma * ||q||^2 towards the open hand.
+        delta: weight of the temporal regulariser delta * ||q - q_prev||^2 towards the
+            previous unfiltered solution (dex-retargeting's `norm_delta`, 4e-3 there;
+            0 is the paper's cost).
         w_s1: switching weight of a projected S1 vector.
         w_s2: switching weight of a projected S2 vector.
         project_dist: human distance below which an S1 vector becomes projected, m
@@ -61,6 +64,7 @@ class DexPilotParams:
     eta1: float = 1e-4
     eta2: float = 3e-2
     gamma: float = 2.5e-3
+    delta: float = 0.0
     w_s1: float = 200.0
     w_s2: float = 400.0
     project_dist: float = 0.03

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from factory.dataset.grasp_export import GraspShard, collect, write
+from factory.dataset.grasp_export import GraspShard, collect
 from factory.errors import InputError
+from factory.npzio import write_npz
 
 
 def _shards(run_dir):
@@ -43,8 +44,8 @@ def test_include_failed_keeps_every_grasp(run_dir):
 
 def test_written_file_loads_without_pickle_and_is_reproducible(run_dir, tmp_path):
     arrays = collect(_shards(run_dir))
-    write(tmp_path / "a.npz", arrays)
-    write(tmp_path / "b.npz", arrays)
+    write_npz(tmp_path / "a.npz", arrays, compress=True)
+    write_npz(tmp_path / "b.npz", arrays, compress=True)
     assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
     with np.load(tmp_path / "a.npz", allow_pickle=False) as npz:
         assert sorted(npz.files) == sorted(arrays)

@@ -2,7 +2,8 @@ import time
 
 import numpy as np
 
-from factory.grasp.io import ENERGY_TERMS, empty_arrays, write_npz
+from factory.grasp.io import ENERGY_TERMS, empty_arrays
+from factory.npzio import write_npz
 
 
 def test_npz_bytes_depend_only_on_the_arrays(tmp_path):

@@ -7,6 +7,7 @@ import pytest
 from factory.pipeline.context import Upstreams, UpstreamView
 from factory.pipeline.params import build
 from factory.pipeline.stage import ShardPlan
+from factory.stages.grasps import GraspParams
 from factory.stages.validate import ValidateParams, ValidateStage
 
 ARTIFACTS = Path(__file__).parents[1] / "artifacts" / "sim"
@@ -68,7 +69,9 @@ def _upstream(root: Path) -> Upstreams:
     return Upstreams(
         [
             UpstreamView(id="objects", uses="objects", params=None, shards=shards, root=root),
-            UpstreamView(id="grasps", uses="grasps", params=None, shards=shards, root=root),
+            UpstreamView(
+                id="grasps", uses="grasps", params=GraspParams(hand="leap"), shards=shards, root=root
+            ),
         ]
     )
 
