@@ -1,11 +1,15 @@
 """The operator's wrist motion and finger intent towards a validated grasp.
 
-A teleoperator starts somewhere around the object, brings the wrist to the pre-grasp
-along a minimum-jerk path (Flash & Hogan 1985) at a speed of their own, with a small
-physiological tremor and now and then an overshoot that they correct, closes the hand
-when they arrive (pre-grasp -> grasp -> squeeze), lifts by `lift_height` and holds. The
-finger intent is a joint path between the grasp poses; what reaches the robot is what a
-hand tracker would make of it (`keypoints`, `dexpilot`).
+A teleoperator starts somewhere around the object and reaches in two phases, as people
+do (Woodworth 1899; Meyer et al. 1988): a fast transport along a minimum-jerk path
+(Flash & Hogan 1985), at a speed of their own and now and then with an overshoot that
+they correct, to a stand-off point behind the pre-grasp with the hand already oriented,
+then a slow homing straight along the approach axis onto the pre-grasp. A small
+physiological tremor rides on the whole path. They close the hand when they arrive
+(pre-grasp -> grasp -> squeeze), lift by `lift_height` along a minimum-jerk profile and
+hold. The finger intent is a joint path between the grasp poses, opened wider than the
+pre-grasp during the reach; what reaches the robot is what a hand tracker would make of
+it (`keypoints`, `dexpilot`).
 """
 
 from __future__ import annotations
@@ -37,16 +41,28 @@ class OperatorParams:
         control_hz: control (and recording) rate, Hz.
         distance: (min, max) start distance from the pre-grasp, m.
         cone_deg: half-angle of the cone around the approach axis starts are drawn on, deg.
-        speed: (min, max) mean approach speed, m/s.
+        speed: (min, max) mean transport speed, m/s.
         orientation_deg: std of the start orientation's deviation from the pre-grasp, deg.
+        standoff: the transport ends this far behind the pre-grasp along the approach
+            axis, m; the homing covers the rest. The pre-grasp's fingers sit about 1 cm
+            from the object: arriving at an angle or still turning, they hit it.
+        homing_s: duration of the homing from the stand-off onto the pre-grasp, s.
+        aperture: how much wider than the pre-grasp the hand is open during the reach,
+            in units of the pre-grasp -> grasp closure (people open beyond the object's
+            size and close in during the homing, Jeannerod 1984); it closes to the
+            pre-grasp as the homing ends.
         tremor: std of the wrist tremor, m (physiological tremor, 8-12 Hz).
         tremor_hz: centre frequency of the tremor, Hz.
-        overshoot_prob: probability that the approach overshoots and is corrected.
-        overshoot: (min, max) overshoot past the pre-grasp along the approach, m.
+        overshoot_prob: probability that the transport overshoots and is corrected.
+        overshoot: (min, max) overshoot past the stand-off along the approach, m (less
+            than `standoff`, so it never reaches the pre-grasp).
         close_s: duration of the pre-grasp -> grasp closure, s.
-        squeeze_s: duration of the grasp -> squeeze closure, s.
+        squeeze_s: duration of the grasp -> squeeze closure, s, the wrist still: the
+            validation protocol squeezes for 0.4 s, and the retargeting's low-pass
+            filter needs a few frames more to reach the squeeze before the lift.
         lift_height: lift along world +z, m.
-        lift_s: duration of the lift, s.
+        lift_s: duration of the lift, s (minimum jerk: peak speed 1.9 lift_height /
+            lift_s, peak acceleration 5.8 lift_height / lift_s^2).
         hold_s: duration of the hold, s.
     """
 
@@ -55,14 +71,17 @@ class OperatorParams:
     cone_deg: float = 30.0
     speed: tuple[float, float] = (0.15, 0.35)
     orientation_deg: float = 10.0
+    standoff: float = 0.04
+    homing_s: float = 0.6
+    aperture: float = 1.0
     tremor: float = 0.0005
     tremor_hz: float = 10.0
     overshoot_prob: float = 0.2
     overshoot: tuple[float, float] = (0.005, 0.015)
     close_s: float = 0.5
-    squeeze_s: float = 0.3
+    squeeze_s: float = 0.6
     lift_height: float = 0.1
-    lift_s: float = 1.0
+    lift_s: float = 1.5
     hold_s: float = 1.0
 
     def __post_init__(self):
@@ -72,6 +91,11 @@ class OperatorParams:
                 raise ValueError(f"{name}: got {[lo, hi]!r} (expected 0 <= min <= max)")
         if self.control_hz <= 0.0:
             raise ValueError(f"control_hz: got {self.control_hz!r} (expected > 0)")
+        if not self.overshoot[1] < self.standoff < self.distance[0]:
+            raise ValueError(
+                f"standoff: got {self.standoff!r} (expected overshoot max "
+                f"{self.overshoot[1]!r} < standoff < distance min {self.distance[0]!r})"
+            )
 
 
 @dataclass(frozen=True)
@@ -188,27 +212,38 @@ def operator_track(
     )
     start_quat = _quat_mul(wobble, pregrasp[3:7])
 
+    # Transport: to the stand-off behind the pre-grasp, already oriented.
+    standoff = pregrasp[:3] - params.standoff * approach
     speed = rng.uniform(*params.speed)
-    approach_s = max(distance / speed, 4 * dt)
-    n_app = int(np.ceil(approach_s / dt))
+    transport_s = max(np.linalg.norm(standoff - start_pos) / speed, 4 * dt)
+    n_app = int(np.ceil(transport_s / dt))
     s = np.arange(1, n_app + 1) / n_app
     # Human speed profiles are skewed: warp time by a random exponent around 1.
     s_warp = s ** np.exp(0.25 * rng.standard_normal())
-    pos = [start_pos + minimum_jerk(s_warp)[:, None] * (pregrasp[:3] - start_pos)]
+    overshoot = rng.uniform() < params.overshoot_prob
+    end = standoff + rng.uniform(*params.overshoot) * approach if overshoot else standoff
+    pos = [start_pos + minimum_jerk(s_warp)[:, None] * (end - start_pos)]
     quat = [slerp(start_quat, pregrasp[3:7], minimum_jerk(s_warp))]
-    if rng.uniform() < params.overshoot_prob:
-        # Overshoot past the pre-grasp along the approach, then correct back.
-        over = pregrasp[:3] + rng.uniform(*params.overshoot) * approach
+    if overshoot:
+        # Past the stand-off along the approach, then corrected back.
         n_fix = max(int(np.ceil(0.3 / dt)), 2)
         s1 = minimum_jerk(np.arange(1, n_fix + 1) / n_fix)[:, None]
-        pos[0] = start_pos + minimum_jerk(s_warp)[:, None] * (over - start_pos)
-        pos.append(over + s1 * (pregrasp[:3] - over))
+        pos.append(end + s1 * (standoff - end))
         quat.append(np.repeat(pregrasp[None, 3:7], n_fix, 0))
+    # Homing: slowly, straight along the approach axis onto the pre-grasp.
+    n_home = max(int(np.ceil(params.homing_s / dt)), 2)
+    s2 = minimum_jerk(np.arange(1, n_home + 1) / n_home)[:, None]
+    pos.append(standoff + s2 * (pregrasp[:3] - standoff))
+    quat.append(np.repeat(pregrasp[None, 3:7], n_home, 0))
     wrist_pos = np.concatenate(pos)
     wrist_quat = np.concatenate(quat)
     n_approach = len(wrist_pos)
     wrist_pos = wrist_pos + _tremor(n_approach, params, rng)
-    finger = [np.repeat(pregrasp[None, 7:], n_approach, 0)]
+    wide = pregrasp[7:] + params.aperture * (pregrasp[7:] - grasp[7:])
+    finger = [
+        np.repeat(wide[None], n_approach - n_home, 0),
+        wide + s2 * (pregrasp[7:] - wide),
+    ]
     phases = [np.full(n_approach, Phase.APPROACH)]
 
     def segment(a, b, seconds, phase):

@@ -2,7 +2,10 @@
 
 The hand root follows a mocap body through the scene's weld (the wrist target), finger
 position actuators track the retargeted joint targets, physics runs at the preset's
-timestep between control steps. Each control step records the action, hand joint state,
+timestep between control steps, and both targets are interpolated over those steps as a
+robot's servo loop interpolates its setpoints: stepped 30 Hz targets would jerk the
+0.75 kg hand on its soft weld every control step and set it and its fingers swinging
+by a centimetre, into the object. Each control step records the action, hand joint state,
 wrist and object poses, a tactile taxel grid per fingertip (normal and shear force from
 the contacts on the fingertip's patch) and low-resolution RGB (optionally depth) from
 one or two cameras rendered offscreen. Gravity is off while the hand approaches and
@@ -198,6 +201,7 @@ def rollout(
     model.opt.gravity[:] = 0.0
     data.ctrl[:] = scene.ctrl_from_joints @ action[0, 7:]
     mujoco.mj_forward(model, data)
+    ramp = np.arange(1, nsub + 1) / nsub  # (nsub,) fraction of the way to the new target
     nstep = len(action)
     rec = {
         "qpos": np.zeros((nstep, len(scene.hand_qposadr))),
@@ -219,14 +223,17 @@ def rollout(
     if depth:
         images |= {f"depth_{c.name}": np.zeros((nstep, *image_size), np.float32) for c in cameras}
     lookat = data.qpos[scene.object_qposadr : scene.object_qposadr + 3].copy()
+    previous = np.concatenate([init_qpos[root], action[0, 7:]])
     try:
         for k in range(nstep):
             if k == gravity_from:
                 model.opt.gravity[:] = GRAVITY
-            data.mocap_pos[mocapid] = action[k, :3]
-            data.mocap_quat[mocapid] = action[k, 3:7]
-            data.ctrl[:] = scene.ctrl_from_joints @ action[k, 7:]
-            mujoco.mj_step(model, data, nsub)
+            for pos, quat, joints in _interpolate(previous, action[k], ramp):
+                data.mocap_pos[mocapid] = pos
+                data.mocap_quat[mocapid] = quat
+                data.ctrl[:] = scene.ctrl_from_joints @ joints
+                mujoco.mj_step(model, data)
+            previous = action[k]
             rec["qpos"][k] = data.qpos[scene.hand_qposadr]
             rec["qvel"][k] = data.qvel[dofs]
             rec["wrist_pose"][k] = np.concatenate([data.xpos[rootid], data.xquat[rootid]])
@@ -245,6 +252,19 @@ def rollout(
         init_qpos=np.asarray(init_qpos, dtype=np.float64).copy(),
         **rec,
     )
+
+
+def _interpolate(a: np.ndarray, b: np.ndarray, ramp: np.ndarray):
+    """Yield (pos, quat, joints) from action `a` towards `b` (7 + njnt,) at fractions `ramp`.
+
+    Positions and joints linearly, the orientation by normalised linear interpolation in
+    the hemisphere of `a` (the steps are a control period apart, a few degrees at most).
+    """
+    qa = a[3:7]
+    qb = b[3:7] if qa @ b[3:7] >= 0.0 else -b[3:7]
+    for s in ramp:
+        quat = qa + s * (qb - qa)
+        yield a[:3] + s * (b[:3] - a[:3]), quat / np.linalg.norm(quat), a[7:] + s * (b[7:] - a[7:])
 
 
 def _scene_option() -> mujoco.MjvOption:
