@@ -238,7 +238,6 @@ def operator_track(
     wrist_pos = np.concatenate(pos)
     wrist_quat = np.concatenate(quat)
     n_approach = len(wrist_pos)
-    wrist_pos = wrist_pos + _tremor(n_approach, params, rng)
     wide = pregrasp[7:] + params.aperture * (pregrasp[7:] - grasp[7:])
     finger = [
         np.repeat(wide[None], n_approach - n_home, 0),
@@ -262,10 +261,12 @@ def operator_track(
         (lifted, held, params.hold_s, Phase.HOLD),
     ):
         p, q, f, ph = segment(a, b, seconds, phase)
-        wrist_pos = np.concatenate([wrist_pos, p + _tremor(len(p), params, rng)])
+        wrist_pos = np.concatenate([wrist_pos, p])
         wrist_quat = np.concatenate([wrist_quat, q])
         finger.append(f)
         phases.append(ph)
+    # One tremor over the whole episode: drawn per segment, it would jump at each joint.
+    wrist_pos = wrist_pos + _tremor(len(wrist_pos), params, rng)
     finger_q = np.concatenate(finger)
     return OperatorTrack(
         t=dt * np.arange(1, len(wrist_pos) + 1),

@@ -24,14 +24,6 @@ _cache_root = helpers._cache_root
 SHARDS = ["ball@0.060", "block@0.080"]
 
 
-class _Progress:
-    def __init__(self):
-        self.items = 0
-
-    def advance(self, items: int = 1) -> None:
-        self.items += items
-
-
 def upstream_of(root: Path, stages: dict[str, str], hand: str = "leap", shards=None):
     """The engine's Upstreams over `root/<stage id>/<shard>` folders."""
     shards = shards or {}
@@ -51,13 +43,6 @@ def upstream_of(root: Path, stages: dict[str, str], hand: str = "leap", shards=N
     )
 
 
-def context_for(root: Path, stage_id: str):
-    from factory.pipeline.cache import Store
-    from factory.pipeline.context import Context
-
-    return Context(stage_id, 0, "cpu", root, Store(root), _Progress())
-
-
 RUN_STAGES = {
     "objects": "objects",
     "grasps": "grasps",
@@ -66,7 +51,7 @@ RUN_STAGES = {
 }
 
 
-def test_export_stage_writes_a_checked_dataset(run_dir, recorded, tmp_path):
+def test_export_stage_writes_a_checked_dataset(run_dir, recorded, tmp_path, stage_context):
     from factory import dataset
     from factory.stages.export import ExportParams, ExportStage
 
@@ -75,7 +60,7 @@ def test_export_stage_writes_a_checked_dataset(run_dir, recorded, tmp_path):
     params = ExportParams(max_file_mb=0.5)
     (shard,) = ExportStage().plan(upstream, params)
     assert shard.name == "dataset" and shard.inputs["trajectories"] == tuple(SHARDS)
-    ctx = context_for(root, "export")
+    ctx = stage_context("export", root)
     ExportStage().run([shard], upstream, params, ctx)
     out = ctx.out(shard)
     assert dataset.check(out).ok

@@ -1,5 +1,4 @@
 import json
-import zlib
 from pathlib import Path
 
 import numpy as np
@@ -9,30 +8,7 @@ import trimesh
 from factory.grasp.io import GRASPS_NPZ
 from factory.pipeline.context import Upstreams, UpstreamView
 from factory.pipeline.params import build
-from factory.pipeline.stage import ShardPlan
 from factory.stages.grasps import GraspParams, GraspStage
-
-
-class _Progress:
-    def __init__(self):
-        self.items = 0
-
-    def advance(self, items: int = 1) -> None:
-        self.items += items
-
-
-class _Ctx:
-    def __init__(self, root: Path):
-        self.device, self.pipeline_dir, self.root = "cpu", root, root
-        self.progress = _Progress()
-
-    def out(self, shard: ShardPlan) -> Path:
-        path = self.root / "out" / shard.name
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-
-    def rng(self, shard: ShardPlan) -> np.random.Generator:
-        return np.random.default_rng(zlib.crc32(shard.name.encode()))
 
 
 def _upstream(root: Path) -> Upstreams:
@@ -60,13 +36,15 @@ def test_plan_maps_one_shard_per_object_shard(tmp_path):
     assert any(f.name == "leap.yaml" for f in plans[0].files)
 
 
-def test_run_writes_the_artifact_and_empty_files_for_rejected(tmp_path):
+def test_run_writes_the_artifact_and_empty_files_for_rejected(tmp_path, stage_context):
     upstream = _upstream(tmp_path)
     params = GraspParams(n_seeds=2, n_coarse=6, n_pregrasp=2, n_grasp=2)
     stage = GraspStage()
-    ctx = _Ctx(tmp_path)
-    stage.run(stage.plan(upstream, params), upstream, params, ctx)
-    with np.load(tmp_path / "out/ball@0.040" / GRASPS_NPZ, allow_pickle=False) as z:
+    ctx = stage_context("grasps")
+    plans = stage.plan(upstream, params)
+    stage.run(plans, upstream, params, ctx)
+    ball, gone = (ctx.out(plan) for plan in plans)
+    with np.load(ball / GRASPS_NPZ, allow_pickle=False) as z:
         nq = z["grasp"].shape[1]
         assert z["pregrasp"].shape == z["squeeze"].shape == (2, nq)
         assert list(z["joint_names"]) and len(z["joint_names"]) == nq - 7
@@ -75,14 +53,14 @@ def test_run_writes_the_artifact_and_empty_files_for_rejected(tmp_path):
         assert z["seed_index"].tolist() == [0, 1]
         for term in ("fc", "qp", "dist", "pen", "spen"):
             assert z[f"energy_{term}"].shape == (2,)
-    with np.load(tmp_path / "out/gone@0.100" / GRASPS_NPZ, allow_pickle=False) as z:
+    with np.load(gone / GRASPS_NPZ, allow_pickle=False) as z:
         assert z["grasp"].shape == (0, nq) and z["qp_force"].shape == (0, 6, 4, 3)
         assert z["energy_qp"].shape == (0,)
     assert ctx.progress.items == 4
     # same seeds, same bytes
-    first = (tmp_path / "out/ball@0.040" / GRASPS_NPZ).read_bytes()
-    stage.run(stage.plan(upstream, params), upstream, params, ctx)
-    assert (tmp_path / "out/ball@0.040" / GRASPS_NPZ).read_bytes() == first
+    first = (ball / GRASPS_NPZ).read_bytes()
+    stage.run(plans, upstream, params, ctx)
+    assert (ball / GRASPS_NPZ).read_bytes() == first
 
 
 def _errors(data):

@@ -21,7 +21,7 @@ _export_spec = importlib.util.spec_from_file_location(
 )
 
 
-def test_stats_stage_writes_report_v1_and_html(run_dir, dataset_dir, tmp_path):
+def test_stats_stage_writes_report_v1_and_html(run_dir, dataset_dir, tmp_path, stage_context):
     from factory import report
     from factory.stages.stats import StatsParams, StatsStage
 
@@ -34,7 +34,7 @@ def test_stats_stage_writes_report_v1_and_html(run_dir, dataset_dir, tmp_path):
     stages = {**exporting.RUN_STAGES, "export": "export"}
     upstream = exporting.upstream_of(root, stages, shards={"export": ["dataset"]})
     (shard,) = StatsStage().plan(upstream, StatsParams())
-    ctx = exporting.context_for(root, "stats")
+    ctx = stage_context("stats", root)
     StatsStage().run([shard], upstream, StatsParams(), ctx)
     out = ctx.out(shard)
     data = json.loads((out / "report.json").read_text())

@@ -6,30 +6,10 @@ import pytest
 
 from factory.pipeline.context import Upstreams, UpstreamView
 from factory.pipeline.params import build
-from factory.pipeline.stage import ShardPlan
 from factory.stages.grasps import GraspParams
 from factory.stages.validate import ValidateParams, ValidateStage
 
 ARTIFACTS = Path(__file__).parents[1] / "artifacts" / "sim"
-
-
-class _Progress:
-    def __init__(self):
-        self.items = 0
-
-    def advance(self, items: int = 1) -> None:
-        self.items += items
-
-
-class _Ctx:
-    def __init__(self, root: Path):
-        self.device, self.pipeline_dir, self.root = "cpu", root, root
-        self.progress = _Progress()
-
-    def out(self, shard: ShardPlan) -> Path:
-        path = self.root / "out" / shard.name
-        path.mkdir(parents=True, exist_ok=True)
-        return path
 
 
 def _upstream(root: Path) -> Upstreams:
@@ -70,7 +50,11 @@ def _upstream(root: Path) -> Upstreams:
         [
             UpstreamView(id="objects", uses="objects", params=None, shards=shards, root=root),
             UpstreamView(
-                id="grasps", uses="grasps", params=GraspParams(hand="leap"), shards=shards, root=root
+                id="grasps",
+                uses="grasps",
+                params=GraspParams(hand="leap"),
+                shards=shards,
+                root=root,
             ),
         ]
     )
@@ -81,25 +65,27 @@ def test_plan_maps_grasps_shards_and_reads_objects(tmp_path):
     plans = ValidateStage().plan(upstream, ValidateParams())
     assert [p.name for p in plans] == ["box@0.043", "gone@0.100"]
     assert dict(plans[0].inputs) == {"grasps": ("box@0.043",), "objects": ("box@0.043",)}
-    assert [f.name for f in plans[0].files] == ["leap.yaml"]
+    names = [f.name for f in plans[0].files]
+    assert "leap.yaml" in names and "right_hand.xml" in names  # the pack, its MJCF and meshes
 
 
-def test_run_writes_validation_artifacts(tmp_path):
+def test_run_writes_validation_artifacts(tmp_path, stage_context):
     upstream = _upstream(tmp_path)
-    stage, params, ctx = ValidateStage(), ValidateParams(), _Ctx(tmp_path)
+    stage, params, ctx = ValidateStage(), ValidateParams(), stage_context("validate")
     plans = stage.plan(upstream, params)
     stage.run(plans, upstream, params, ctx)
-    with np.load(tmp_path / "out/box@0.043/validation.npz", allow_pickle=False) as z:
+    box, gone = (ctx.out(plan) for plan in plans)
+    with np.load(box / "validation.npz", allow_pickle=False) as z:
         assert z["success"].tolist() == [True, False]
         assert z["success_dir"].shape == (2, 6) and z["success_dir"][0].all()
         assert z["fail_reason"].tolist() == [0, 2]  # NONE, NO_CONTACT
         assert z["contact_dist"].shape == (2, 4) and z["contact_count"].shape == (2,)
         assert z["penetration"].shape == (2,) and z["self_penetration"].shape == (2,)
         assert z["finger_names"].tolist() == ["index", "middle", "ring", "thumb"]
-    meta = json.loads((tmp_path / "out/box@0.043/validation.json").read_text())
+    meta = json.loads((box / "validation.json").read_text())
     assert meta["protocol"]["name"] == "factory" and meta["protocol"]["multiccd"] is False
     assert meta["backend"] == "mujoco" and (meta["ngrasp"], meta["nsuccess"]) == (2, 1)
-    with np.load(tmp_path / "out/gone@0.100/validation.npz", allow_pickle=False) as z:
+    with np.load(gone / "validation.npz", allow_pickle=False) as z:
         assert z["success"].shape == (0,) and z["contact_dist"].shape == (0, 4)
     assert ctx.progress.items == 2
 
