@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from machine import describe
 
 ROOT = Path(__file__).resolve().parent.parent
 PLUGINS = ROOT / "tests" / "pipeline"
@@ -41,16 +42,6 @@ stages:
     uses: toy_sum
     needs: [plus]
 """
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _timed(command: list[str], env: dict[str, str]) -> tuple[float, float]:
@@ -87,9 +78,7 @@ def main() -> None:
         base = [*factory, "run", str(path), "--device", args.device]
         first, _ = _timed([*base, "--jobs", str(args.jobs)], env)
         cached, cpu = min(_timed(base, env) for _ in range(args.repeat))
-    print(
-        f"machine: {os.cpu_count()} cores (nproc), {_cpu_model()}, python {platform.python_version()}"
-    )
+    print(f"machine: {describe(args.device)}")
     print(f"pipeline: {shards} shards (source {n} -> plus {n} -> total 1), device {args.device}")
     print(f"first run (--jobs {args.jobs}): {first:.2f} s")
     print(

@@ -16,35 +16,18 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import multiprocessing
-import os
-import platform
-import subprocess
 import time
 
 import numpy as np
 import trimesh
 import warp as wp
+from machine import describe
 
 from factory.grasp.synthesize import synthesize
 from factory.grasp.types import GraspObject, SynthesisOptions
 from factory.hands import list_hands, load_hand
 
 BODEX_3090 = 49.8  # grasps/s, BODex Table III (Shadow, RTX 3090), reference bodex.md §2
-
-
-def machine(device: str) -> str:
-    if device.startswith("cuda"):
-        d = wp.get_device(device)
-        return f"{d.name} (sm_{d.arch}), Warp device {d.alias}"
-    model = platform.processor() or "cpu"
-    try:
-        info = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        model = next(
-            line.split(":", 1)[1].strip() for line in info.splitlines() if "Model name" in line
-        )
-    except (OSError, subprocess.CalledProcessError, StopIteration):
-        pass
-    return f"{model}, nproc {os.cpu_count()}"
 
 
 def objects(n: int) -> list[GraspObject]:
@@ -114,7 +97,7 @@ def main() -> None:
     wp.init()
     shipped = list_hands()
     hands = args.hands or [h for h in ("leap", "shadow", "allegro") if h in shipped]
-    print(f"device: {args.device}: {machine(args.device)}")
+    print(f"machine: {describe(args.device)}")
     print(
         f"warp {wp.__version__}; batch {args.objects} objects x {args.seeds} seeds; "
         f"jobs {args.jobs}"

@@ -19,24 +19,15 @@ the baseline. Examples:
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import warp as wp
+from machine import describe
 
 from factory.hands import HandKinematics, hand_spec, load_hand
 from factory.hands.check import random_qpos
-
-
-def _cpu_model() -> str:
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return platform.processor() or "unknown CPU"
 
 
 @wp.kernel
@@ -71,10 +62,7 @@ def main() -> None:
     model = pack.model
     device = wp.get_device(args.device)
     rng = np.random.default_rng(0)
-    if device.is_cuda:
-        machine = f"{device.name} (Warp {wp.config.version})"
-    else:
-        machine = f"{_cpu_model()}, {os.cpu_count()} cores (Warp {wp.config.version} cpu)"
+    machine = f"{describe(args.device)}, Warp {wp.config.version}"
 
     m = hand_spec(pack).compile()
     d = mujoco.MjData(m)

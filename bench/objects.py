@@ -12,12 +12,11 @@ workers; the Warp surface query is timed on `cpu` (baseline) and on `--device`.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from machine import describe
 
 from factory.geometry import CoacdOptions, PrepareOptions, prepare
 from factory.geometry.io import load_mesh
@@ -41,16 +40,6 @@ def _prepare_one(task: tuple[str, int, int]) -> tuple[str, float, int]:
     start = time.perf_counter()
     prepared = prepare(load_mesh(PROCEDURAL_DIR / name, 2_000_000), options)
     return name, time.perf_counter() - start, len(prepared.pieces)
-
-
-def _cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _query_rate(device: str, nbatch: int, npoint: int, repeats: int) -> float:
@@ -85,10 +74,7 @@ def main() -> None:
     parser.add_argument("--mcts-iterations", type=int, default=CoacdOptions.mcts_iterations)
     parser.add_argument("--resolution", type=int, default=CoacdOptions.resolution)
     args = parser.parse_args()
-    print(
-        f"machine: {platform.node()}, {os.cpu_count()} cpus, {_cpu_model()}, "
-        f"python {platform.python_version()}"
-    )
+    print(f"machine: {describe(args.device)}")
     names = [o["file"] for o in procedural_manifest()["objects"]][: args.limit]
     start = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs, initializer=_warm_up) as pool:

@@ -16,10 +16,10 @@ our packs; the script says so instead of printing a column.
 from __future__ import annotations
 
 import argparse
-import platform
 import time
 
 import numpy as np
+from machine import describe
 
 
 def _sequences(pack, hand, nseq: int, nframe: int, rng: np.random.Generator):
@@ -71,9 +71,7 @@ def main() -> None:
     from factory.teleop.slsqp import SlsqpRetargeter
 
     wp.init()
-    device = wp.get_device(args.device)
-    print(f"machine: {platform.processor() or platform.machine()}, device {device.name}"
-          f" ({device.alias})")  # fmt: skip
+    print(f"machine: {describe(args.device)}")
     pack = load_hand(args.hand)
     hand = retarget_hand(pack.model, name=args.hand)
     rng = np.random.default_rng(args.seed)

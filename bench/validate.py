@@ -22,11 +22,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
+from machine import describe
 
 OBJECTS = (
     "mug",
@@ -141,18 +141,6 @@ def agreement(reference: list, other: list) -> float:
     return float(np.mean(np.concatenate(same)))
 
 
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores"
-
-
 def card(device: str) -> str:
     import warp as wp
 
@@ -223,7 +211,9 @@ def main() -> None:
         (o, make_grasps(hand, o, protocol, args.grasps, min(args.distinct, args.grasps), rng))
         for o in objs
     ]
-    print(f"machine: {machine()}; protocol {protocol.name} v{protocol.version} {overrides}")
+    print(
+        f"machine: {describe(args.device)}; protocol {protocol.name} v{protocol.version} {overrides}"
+    )
     print(
         f"{len(objs)} objects x {args.grasps} grasps ({', '.join(o.id for o in objs)}); "
         f"grasps made in {time.perf_counter() - t0:.1f} s",
