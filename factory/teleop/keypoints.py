@@ -117,18 +117,26 @@ def calibrate(points: np.ndarray, relative: np.ndarray) -> np.ndarray:
     return points / relative[:, None, None, None]
 
 
-def human_points(keypoints: np.ndarray, hand: RetargetHand) -> np.ndarray:
+def human_points(
+    keypoints: np.ndarray, hand: RetargetHand, wrist_rot: np.ndarray | None = None
+) -> np.ndarray:
     """Return the retargeting points of `hand` from human keypoints, in their operator frame.
 
     Args:
         keypoints: (..., 21, 3) human keypoints in any frame, m.
         hand: the target hand (its fingers choose which fingertips are read).
+        wrist_rot: (..., 3, 3) or (3, 3) operator frame of the tracked wrist in the
+            keypoints' frame, where the tracker reports the wrist's pose (the one the
+            robot's wrist follows); None estimates it from keypoints 0, 5, 9 and 13.
+            Estimated, it turns keypoint noise into a rotation of every fingertip about
+            the wrist: 0.3 mm on the 2 cm baseline from the ring's to the index's base
+            is about 1 degree, 2 mm at a robot fingertip.
 
     Returns:
         (..., npoint, 3) wrist (the origin) and fingertips in the human operator frame, m.
 
     """
-    rot = operator_frame(keypoints)  # (..., 3, 3)
+    rot = operator_frame(keypoints) if wrist_rot is None else wrist_rot  # (..., 3, 3)
     index = [0] + [finger_keypoints(f)[3] for f in hand.fingers]
     rel = keypoints[..., index, :] - keypoints[..., :1, :]
-    return np.einsum("...pi,...ij->...pj", rel, rot)
+    return np.einsum("...pi,...ij->...pj", rel, np.broadcast_to(rot, (*rel.shape[:-2], 3, 3)))
