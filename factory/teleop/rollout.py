@@ -8,9 +8,13 @@ robot's servo loop interpolates its setpoints: stepped 30 Hz targets would jerk 
 by a centimetre, into the object. Each control step records the action, hand joint state,
 wrist and object poses, a tactile taxel grid per fingertip (normal and shear force from
 the contacts on the fingertip's patch) and low-resolution RGB (optionally depth) from
-one or two cameras rendered offscreen. Gravity is off while the hand approaches and
-closes (the object floats, as in the benchmark) and on from the lift, so a lift only
-succeeds if the grasp carries the object.
+one or two cameras rendered offscreen. The object floats while the hand approaches and
+closes, as in the benchmark, and its weight acts from the lift on, so a lift only
+succeeds if the grasp carries the object. The weight is a force at the object's centre
+of mass, as the benchmark applies its pushes; the hand never feels gravity, since the
+arm that carries a real hand holds its weight: switched on for the whole scene, gravity
+would drop the 0.75 kg hand on its soft weld by millimetres at the lift, shaking it out
+of the grasp it had just made.
 """
 
 from __future__ import annotations
@@ -176,7 +180,7 @@ def rollout(
         scene: the compiled hand-object scene (`factory.sim.build_scene`).
         init_qpos: (nq,) initial scene qpos (hand at the first wrist target).
         action: (T, 7 + njnt) per control step the wrist target pose then joint targets.
-        gravity_from: first control step with gravity on.
+        gravity_from: first control step the object's weight acts on it.
         control_dt: control period, s.
         patches: fingertip tactile patches.
         tactile_grid: (H, W) taxels per patch.
@@ -199,6 +203,7 @@ def rollout(
     data.mocap_quat[mocapid] = init_qpos[root[3:7]]
     saved_gravity = model.opt.gravity.copy()
     model.opt.gravity[:] = 0.0
+    weight = model.body_subtreemass[scene.object_bodyid] * GRAVITY
     data.ctrl[:] = scene.ctrl_from_joints @ action[0, 7:]
     mujoco.mj_forward(model, data)
     ramp = np.arange(1, nsub + 1) / nsub  # (nsub,) fraction of the way to the new target
@@ -227,7 +232,7 @@ def rollout(
     try:
         for k in range(nstep):
             if k == gravity_from:
-                model.opt.gravity[:] = GRAVITY
+                data.xfrc_applied[scene.object_bodyid, :3] = weight
             for pos, quat, joints in _interpolate(previous, action[k], ramp):
                 data.mocap_pos[mocapid] = pos
                 data.mocap_quat[mocapid] = quat
