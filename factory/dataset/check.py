@@ -14,7 +14,7 @@ import numpy as np
 
 from factory.dataset import manifest, topics
 from factory.dataset.reader import TRUNCATED, CorruptFile, error_reason, is_finished, read_episode
-from factory.dataset.schemas import BY_TOPIC, violations
+from factory.dataset.schemas import BY_TOPIC, schema_for, violations
 from factory.dataset.types import CheckResult, EpisodeMeta, Issue
 from factory.dataset.writer import file_sha256
 
@@ -112,7 +112,7 @@ def _check_records(path: Path) -> list[str]:
             if previous is not None and message.log_time <= previous:
                 issues.append(f"{channel.topic}: log time {message.log_time} not after {previous}")
             last[channel.id] = message.log_time
-            schema = BY_TOPIC.get(channel.topic)
+            schema = schema_for(channel.topic)
             if schema is not None and channel.topic not in bad_json:
                 found = violations(json.loads(message.data), schema)
                 if found:

@@ -96,6 +96,7 @@ def _wanted(meta: EpisodeMeta) -> list[str]:
         topics.TACTILE,
         topics.ROOT_VELOCITY,
         *(topics.CAMERA_PREFIX + c for c in cameras),
+        *(topics.STEP_PREFIX + k for k in topics.extra_step_keys(meta.arrays)),
     ]
 
 
@@ -231,6 +232,8 @@ def _assemble(path: Path, meta: EpisodeMeta, raw: dict[str, list[bytes]]) -> dic
         topics.OBJECT_POSE: object_pose,
         topics.TACTILE_KEY: np.array(tactile, np.float64),
     }
+    for key in topics.extra_step_keys(meta.arrays):
+        decoded[key] = np.array([json.loads(d)["data"] for d in raw[topics.STEP_PREFIX + key]])
     for cam in cameras:
         frames_ = [RawImage.FromString(d) for d in raw[topics.CAMERA_PREFIX + cam]]
         decoded[topics.RGB_PREFIX + cam] = np.stack(

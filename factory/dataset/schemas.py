@@ -17,7 +17,9 @@ from factory.dataset.topics import (
     SCHEMA_ACTION,
     SCHEMA_EPISODE,
     SCHEMA_ROOT_VELOCITY,
+    SCHEMA_STEP_ARRAY,
     SCHEMA_TACTILE,
+    STEP_PREFIX,
     TACTILE,
 )
 
@@ -108,12 +110,32 @@ EPISODE_SCHEMA: dict[str, Any] = {
     ],
 }
 
+STEP_ARRAY_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": SCHEMA_STEP_ARRAY,
+    "description": "one step of a per-step array that no other topic carries, row-major",
+    "type": "object",
+    "properties": {
+        **_STEP,
+        "data": {**_NUMBERS, "description": "the step's values, flattened"},
+    },
+    "required": ["timestamp", "episode", "step", "data"],
+}
+
 BY_TOPIC: dict[str, dict[str, Any]] = {
     ACTION_TOPIC: ACTION_SCHEMA,
     TACTILE: TACTILE_SCHEMA,
     ROOT_VELOCITY: ROOT_VELOCITY_SCHEMA,
     EPISODE_TOPIC: EPISODE_SCHEMA,
 }
+
+
+def schema_for(topic: str) -> dict[str, Any] | None:
+    """Return the JSON schema of one of our topics (None for Foxglove's protobuf topics)."""
+    if topic.startswith(STEP_PREFIX):
+        return STEP_ARRAY_SCHEMA
+    return BY_TOPIC.get(topic)
+
 
 _JSON_TYPES = {
     "object": dict,

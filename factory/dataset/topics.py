@@ -19,6 +19,7 @@ ACTION = "/action"
 TACTILE = "/tactile"
 EPISODE = "/episode"
 ROOT_VELOCITY = "/root_velocity"
+STEP_PREFIX = "/step/"  # + key: any other per-step array of an episode (`phase`, `depth_<cam>`)
 
 # Foxglove schema names each well-known topic must carry.
 SCHEMA_JOINT_STATES = "foxglove.JointStates"
@@ -31,6 +32,7 @@ SCHEMA_ACTION = "dexfactory.Action"
 SCHEMA_TACTILE = "dexfactory.Tactile"
 SCHEMA_EPISODE = "dexfactory.Episode"
 SCHEMA_ROOT_VELOCITY = "dexfactory.RootVelocity"
+SCHEMA_STEP_ARRAY = "dexfactory.StepArray"
 
 # Frames on /tf.
 WORLD_FRAME = "world"
@@ -73,3 +75,8 @@ MCAP_PATTERN = "episodes-{index:04d}.mcap"
 
 # Splits by object.
 SPLITS = ("train", "val", "test")
+
+
+def extra_step_keys(keys) -> list[str]:
+    """Return the per-step arrays that no dedicated topic carries (they go to `STEP_PREFIX`)."""
+    return sorted(k for k in keys if k not in STEP_KEYS and not k.startswith(RGB_PREFIX))

@@ -38,7 +38,7 @@ import numpy as np
 
 from factory.dataset import topics
 from factory.dataset.scene import HandScene, stl_bytes
-from factory.dataset.schemas import BY_TOPIC
+from factory.dataset.schemas import schema_for
 from factory.dataset.types import EpisodeMeta, EpisodeRecord, FileEntry, LinkMesh, ObjectAsset
 
 logger = logging.getLogger(__name__)
@@ -240,7 +240,7 @@ class _File:
         if topic not in self.channels:
             if message_class is None:
                 schema_encoding, message_encoding = self._json_encoding
-                schema = BY_TOPIC[topic]
+                schema = schema_for(topic)
                 sid = self.mcap.register_schema(
                     schema["title"], schema_encoding, json.dumps(schema).encode()
                 )
@@ -324,6 +324,10 @@ class _File:
         cameras = _cameras(steps)
         action = steps[topics.ACTION_KEY]
         tactile = steps[topics.TACTILE_KEY]
+        extra = {  # key -> per-step flat lists, once per episode
+            key: np.asarray(steps[key], float).reshape(len(t), -1).tolist()
+            for key in topics.extra_step_keys(steps)
+        }
         names = list(record.joint_names)
         for s in range(len(t)):
             ns = int(log_ns[s])
@@ -362,6 +366,8 @@ class _File:
                 ns,
                 {**head, "linear": qvel[s, :3].tolist(), "angular": qvel[s, 3:6].tolist()},
             )
+            for key in extra:
+                self._json(topics.STEP_PREFIX + key, ns, {**head, "data": extra[key][s]})
             for cam in cameras:
                 frame = steps[topics.RGB_PREFIX + cam][s]
                 image = RawImage(

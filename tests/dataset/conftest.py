@@ -162,6 +162,8 @@ def make_run(root: Path, nstep: int = NSTEP) -> Path:
         listing = []
         for e in range(EPISODES_PER_OBJECT):
             steps = _rollout(scene, rng, nstep)
+            # an array no dedicated topic carries (the teleop phase per step) must round-trip too
+            steps["phase"] = np.minimum(np.arange(nstep) // 10, 3).astype(np.int8)
             np.savez(
                 tdir / "episodes" / f"{e:04d}.npz", joint_names=np.array(scene.joint_names), **steps
             )

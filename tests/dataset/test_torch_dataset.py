@@ -77,6 +77,6 @@ def test_bad_window_arguments(dataset_dir, tmp_path):
     with pytest.raises(ValueError) as err:
         ds.torch(None, obs_keys=("joint_torque",), cache_root=tmp_path)
     assert str(err.value) == (
-        "keys ['joint_torque'] are not in the dataset (expected some of action, object_pose, "
+        "keys ['joint_torque'] are not in the dataset (expected some of action, object_pose, phase, "
         "qpos, qvel, rgb_front, t, tactile, wrist_pose)"
     )
