@@ -1,0 +1,34 @@
+# Full leap recipe: the procedural set and the 50 household objects at the four benchmark
+# scales, 64 seeds per object and scale, validation under the factory preset, episodes,
+# MCAP export and report. Meant for a GPU: factory run pipelines/leap.yaml --device cuda
+# (on CPU it takes many hours; --executor ray spreads it over a cluster).
+name: leap
+seed: 0
+outputs: outputs/leap
+stages:
+  - id: objects
+    uses: objects
+    with:
+      sources: [procedural, "household:all"]
+      scales: [0.06, 0.08, 0.10, 0.12]
+      coacd_max_convex_hull: 32
+  - id: grasps
+    uses: grasps
+    needs: [objects]
+    with: {hand: leap, n_seeds: 64}
+    resources: {gpus: 1}
+  - id: validate
+    uses: validate
+    needs: [grasps, objects]
+    with: {protocol: factory}
+    resources: {gpus: 1}
+  - id: trajectories
+    uses: trajectories
+    needs: [objects, grasps, validate]
+    with: {max_episodes: 16}
+  - id: export
+    uses: export
+    needs: [trajectories, objects, grasps, validate]
+  - id: stats
+    uses: stats
+    needs: [objects, grasps, validate, trajectories, export]
