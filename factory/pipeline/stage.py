@@ -119,7 +119,6 @@ class Stage(abc.ABC):
         Params: frozen, kw_only dataclass of the `with:` block; unknown keys are an error.
         code: dotted package names whose source enters the key (`factory.grasp`).
         batch: at most this many shards per `run` call.
-        deterministic: same inputs give the same bytes on the same device kind.
     """
 
     name: ClassVar[str] = ""
@@ -127,7 +126,6 @@ class Stage(abc.ABC):
     Params: ClassVar[type] = type(None)
     code: ClassVar[tuple[str, ...]] = ()
     batch: ClassVar[int] = 1
-    deterministic: ClassVar[bool] = True
 
     @abc.abstractmethod
     def plan(self, upstream: Upstream, params: Any) -> list[ShardPlan]:

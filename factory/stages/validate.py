@@ -81,7 +81,12 @@ class ValidateStage(Stage):
         objects = upstream.of_type("objects")
         files = pack_files(_hand(upstream))
         return [
-            ShardPlan(name=name, inputs={grasps.id: (name,), objects.id: (name,)}, files=files)
+            ShardPlan(
+                name=name,
+                inputs={grasps.id: (name,), objects.id: (name,)},
+                files=files,
+                items=grasps.params.n_seeds,
+            )
             for name in grasps.shards
         ]
 
