@@ -31,9 +31,8 @@ def _chunk(args: tuple[int, int, str, bool, str]) -> tuple[list[str], float, flo
     import trimesh
 
     from factory.hands import load_hand
-    from factory.sim import SimObject, get_preset
+    from factory.sim import SimObject
     from factory.stages.trajectories import TrajectoriesParams
-    from factory.teleop.keypoints import HumanHandParams
     from factory.teleop.synthesize import synthesize
 
     with np.load(GOLDEN) as z:
@@ -49,11 +48,11 @@ def _chunk(args: tuple[int, int, str, bool, str]) -> tuple[list[str], float, flo
     episodes = synthesize(
         pack,
         obj,
-        get_preset(params.protocol),
+        params.physics(),
         *(np.repeat(golden[k], count, axis=0) for k in ("pregrasp", "grasp", "squeeze")),
         np.ones((count, 4), bool),
         params.operator(),
-        HumanHandParams(noise_std=params.keypoint_noise, bias_std=params.keypoint_noise / 2),
+        params.human(),
         params.dexpilot(),
         params.record(),
         np.random.default_rng(seed),

@@ -102,13 +102,19 @@ def grasp_features(qpos: np.ndarray) -> np.ndarray:
 
 
 def _episodes(folder: Path) -> list[dict[str, Any]]:
-    """Return each episode of a trajectories shard: success, fail reason, length."""
+    """Return every attempted episode of a trajectories shard: success, fail reason, length.
+
+    Episodes whose lift failed and were not kept are listed only under `dropped` (grasp
+    id and fail reason, no file): they count as attempts with no length (None).
+    """
     path = folder / "episodes.json"
     try:
         listing = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
         raise InputError(f"{path}: cannot read episode list ({exc})") from None
+    dropped = []
     if isinstance(listing, dict):
+        dropped = listing.get("dropped", [])
         listing = listing.get("episodes", [])
     out = []
     for position, entry in enumerate(listing):
@@ -121,6 +127,10 @@ def _episodes(folder: Path) -> list[dict[str, Any]]:
                 "fail_reason": str(entry.get("fail_reason") or ""),
                 "length_s": float(t[-1] - t[0] + dt) if len(t) else 0.0,
             }
+        )
+    for entry in dropped:
+        out.append(
+            {"success": False, "fail_reason": str(entry.get("fail_reason") or ""), "length_s": None}
         )
     return out
 
@@ -179,7 +189,9 @@ def compute(inputs: RunInputs) -> ReportData:
     validated = int(success_all.sum())
     with_grasps = [r for r in per_shard.values() if r["grasps"]]
     ep_success = np.array([e["success"] for e in episodes_all], bool)
-    ep_length = np.array([e["length_s"] for e in episodes_all])
+    # Lengths exist only for the episodes written to disk (the plot's population).
+    recorded = [e for e in episodes_all if e["length_s"] is not None]
+    ep_length = np.array([e["length_s"] for e in recorded])
     fail_reasons = Counter(e["fail_reason"] for e in episodes_all if not e["success"])
     consistency = dist_all.max(axis=1) - dist_all.min(axis=1) if dist_all.size else np.zeros(0)
     report = {
@@ -238,7 +250,7 @@ def compute(inputs: RunInputs) -> ReportData:
         joints=qpos_all[:, 7:],
         joint_names=names,
         episode_length_s=ep_length,
-        episode_success=ep_success,
+        episode_success=np.array([e["success"] for e in recorded], bool),
     )
 
 
@@ -280,8 +292,9 @@ def _dataset(folder: Path | None) -> dict[str, Any] | None:
 def count_items(uses: str, folder: Path) -> int:
     """Return how many items one committed shard of a stage type holds, for throughput.
 
-    Grasps and validation count grasps, trajectories and export count episodes; any other
-    stage counts its shard as one item.
+    Grasps and validation count grasps, trajectories its attempted episodes (written or
+    dropped: each was simulated), export its written episodes; any other stage counts
+    its shard as one item.
     """
     try:
         if uses == "grasps":
@@ -292,7 +305,9 @@ def count_items(uses: str, folder: Path) -> int:
                 return int(len(npz["success"]))
         if uses == "trajectories":
             listing = json.loads((folder / "episodes.json").read_text())
-            return len(listing.get("episodes", []) if isinstance(listing, dict) else listing)
+            if isinstance(listing, dict):
+                return int(listing.get("attempted", len(listing.get("episodes", []))))
+            return len(listing)
         if uses == "export":
             return int(json.loads((folder / "dataset.json").read_text())["counts"]["episodes"])
     except (OSError, ValueError, KeyError) as exc:

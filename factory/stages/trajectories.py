@@ -46,6 +46,11 @@ class TrajectoriesParams:
             pipeline folder.
         protocol: physics preset of the rollout (`factory`, `dexgraspbench`).
         overrides: protocol constant -> value.
+        timestep: physics step of the rollout, s (applied over the preset's; an
+            `overrides.timestep` wins). The benchmark's 4 ms suits its static hold, but a
+            hand that an operator moves rings up at 4 ms: the LEAP fingers' 3 g distal
+            links under kp 5 gain energy every step once the arm's motion or the finger
+            targets' jitter excite them, until they fling the object away. 2 ms is stable.
         max_episodes: at most this many episodes per shard (0: one per validated grasp).
         keep_failed: also write episodes whose lift failed (with their label).
         control_hz: control and recording rate, Hz.
@@ -57,10 +62,18 @@ class TrajectoriesParams:
         lift_height: lift, m.
         hold_s: hold after the lift, s.
         keypoint_noise: per-frame noise std of the synthetic human keypoints, m (half of
-            it again as a per-operator keypoint bias). The default is a well-filtered
-            tracker: with the floating object untouched by gravity until the lift, 1 mm
-            of per-frame jitter already knocks about half the grasps loose.
+            it again as a per-operator keypoint bias), a well-filtered tracker. With the
+            object floating until the lift and kp 5 fingers, joint-target jitter is felt
+            as fingertip force (0.01 rad is about 1 N at a fingertip, ten times the
+            object's weight): `lpf_alpha` and `delta` keep it to about 3 mrad a step.
         lpf_alpha: DexPilot low-pass coefficient (1 = no filter).
+        gamma: DexPilot regulariser towards the open hand (the paper's 2.5e-3). Off by
+            default: warm-started from the pre-grasp, the solution is on the grasp's own
+            branch of the fingers' redundancy, and pulling it open slides it along that
+            redundancy (0.2-0.5 rad from the grasp's joints) and off the squeeze.
+        delta: DexPilot temporal regulariser towards the previous solution
+            (dex-retargeting's `norm_delta`, 4e-3 there; the cost is in centimetres):
+            it holds the redundant joints still against tracking noise.
         project_dist: DexPilot pinch projection threshold, m (0 = off). Half the
             paper-library 3 cm by default: a synthesised operator closes on an object, and
             at human scale a 5 cm object's opposing fingertips are only 3 cm apart, which
@@ -77,6 +90,7 @@ class TrajectoriesParams:
     recordings: str | None = None
     protocol: str = "factory"
     overrides: dict[str, Any] = field(default_factory=dict)
+    timestep: float = 0.002
     max_episodes: int = 0
     keep_failed: bool = False
     control_hz: float = 30.0
@@ -88,7 +102,9 @@ class TrajectoriesParams:
     lift_height: float = 0.1
     hold_s: float = 1.0
     keypoint_noise: float = 0.0003
-    lpf_alpha: float = 0.2
+    lpf_alpha: float = 0.15
+    gamma: float = 0.0
+    delta: float = 2.0
     project_dist: float = 0.015
     escape_dist: float = 0.025
     cameras: tuple[str, ...] = ("front",)
@@ -101,6 +117,8 @@ class TrajectoriesParams:
             raise ValueError("recordings: missing (expected a glob of .npz files in retarget mode)")
         if self.max_episodes < 0:
             raise ValueError(f"max_episodes: got {self.max_episodes!r} (expected int >= 0)")
+        if self.timestep <= 0.0:
+            raise ValueError(f"timestep: got {self.timestep!r} (expected > 0)")
         self.operator()
         self.dexpilot()
         self.record()
@@ -120,13 +138,29 @@ class TrajectoriesParams:
             hold_s=self.hold_s,
         )
 
+    def physics(self):
+        """Return the rollout's physics preset (`factory.sim.Protocol`)."""
+        from factory.sim import get_preset
+
+        return get_preset(self.protocol, {"timestep": self.timestep, **self.overrides})
+
     def dexpilot(self):
         """Return the DexPilot constants these params describe."""
         from factory.teleop.types import DexPilotParams
 
         return DexPilotParams(
-            lpf_alpha=self.lpf_alpha, project_dist=self.project_dist, escape_dist=self.escape_dist
+            lpf_alpha=self.lpf_alpha,
+            gamma=self.gamma,
+            delta=self.delta,
+            project_dist=self.project_dist,
+            escape_dist=self.escape_dist,
         )
+
+    def human(self):
+        """Return the synthetic tracked-hand model these params describe."""
+        from factory.teleop.keypoints import HumanHandParams
+
+        return HumanHandParams(noise_std=self.keypoint_noise, bias_std=self.keypoint_noise / 2)
 
     def record(self):
         """Return what the rollout records."""
@@ -212,8 +246,7 @@ def _run_retarget(shards, pack, params: TrajectoriesParams, ctx: RunContext) -> 
 
 def _run_synthesize(shard, pack, upstream, params: TrajectoriesParams, ctx: RunContext) -> None:
     from factory.geometry.shard import read_record
-    from factory.sim import SimObject, get_preset
-    from factory.teleop.keypoints import HumanHandParams
+    from factory.sim import SimObject
     from factory.teleop.synthesize import synthesize
 
     out = ctx.out(shard)
@@ -237,13 +270,13 @@ def _run_synthesize(shard, pack, upstream, params: TrajectoriesParams, ctx: RunC
         episodes = synthesize(
             pack,
             obj,
-            get_preset(params.protocol, params.overrides),
+            params.physics(),
             pregrasp[chosen],
             grasp[chosen],
             squeeze[chosen],
             contact_dist[chosen] < 0.005,
             params.operator(),
-            HumanHandParams(noise_std=params.keypoint_noise, bias_std=params.keypoint_noise / 2),
+            params.human(),
             params.dexpilot(),
             params.record(),
             ctx.rng(shard),

@@ -149,15 +149,24 @@ def dexpilot_targets(
 
 
 def dexpilot_cost(
-    hand: RetargetHand, params: DexPilotParams, q: np.ndarray, s: np.ndarray, target: np.ndarray
+    hand: RetargetHand,
+    params: DexPilotParams,
+    q: np.ndarray,
+    s: np.ndarray,
+    target: np.ndarray,
+    anchor: np.ndarray,
 ) -> tuple[float, np.ndarray]:
-    """Return the DexPilot cost and its analytic gradient at `q` (nq,)."""
+    """Return the DexPilot cost and its analytic gradient at `q` (nq,).
+
+    `anchor` (nq,) is the solve's start, which the temporal regulariser pulls towards.
+    """
     points, jac = forward_points(hand, q[None], jacobian=True)
     r = points[0, hand.vec_task] - points[0, hand.vec_origin]
     e = (r - target) / params.length_unit
     j_vec = (jac[0, hand.vec_task] - jac[0, hand.vec_origin]) / params.length_unit
-    cost = 0.5 * np.sum(s * np.sum(e * e, axis=1)) + params.gamma * q @ q
-    grad = np.einsum("k,ki,kij->j", s, e, j_vec) + 2.0 * params.gamma * q
+    dq = q - anchor
+    cost = 0.5 * np.sum(s * np.sum(e * e, axis=1)) + params.gamma * q @ q + params.delta * dq @ dq
+    grad = np.einsum("k,ki,kij->j", s, e, j_vec) + 2.0 * (params.gamma * q + params.delta * dq)
     return float(cost), grad
 
 
@@ -198,7 +207,7 @@ class SlsqpRetargeter:
         for t in range(nframe):
             s, target = dexpilot_targets(hand, p, human[t], projected)
             res = minimize(
-                lambda x, s=s, target=target: dexpilot_cost(hand, p, x, s, target),
+                lambda q, s=s, target=target, x=x: dexpilot_cost(hand, p, q, s, target, x),
                 x,
                 jac=True,
                 method="SLSQP",

@@ -8,7 +8,6 @@ lift verdict, with a language instruction (`tasks`).
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 from dataclasses import dataclass
 
@@ -98,8 +97,8 @@ def synthesize(
     Args:
         pack: the hand pack (`factory.hands.HandPack`).
         obj: the object (`factory.sim.SimObject`), at the world origin.
-        protocol: the physics preset (`factory.sim.Protocol`); gravity is switched on at
-            the lift whatever it says.
+        protocol: the physics preset (`factory.sim.Protocol`); the object's weight is
+            applied from the lift whatever it says.
         pregrasp: (B, 7 + njnt) pre-grasp poses, object frame.
         grasp: (B, 7 + njnt) grasp poses.
         squeeze: (B, 7 + njnt) squeeze targets.
@@ -134,13 +133,20 @@ def synthesize(
         [np.pad(t.finger_q, ((0, nframe - len(t.t)), (0, 0)), mode="edge") for t in tracks]
     )
     keypoints, relative = humanize(robot_keypoints(model, finger), human, rng)
-    points = calibrate(human_points(keypoints, hand), relative)
-    targets = DexPilot(hand, ngrasp, dexpilot, device=device).retarget(points)
+    # The keypoints are in the hand root's frame, whose pose the tracker reports and the
+    # robot's wrist follows: the operator frame is that wrist's.
+    points = calibrate(human_points(keypoints, hand, hand.operator_rot), relative)
+    solver = DexPilot(hand, ngrasp, dexpilot, device=device)
+    # The robot hand starts in the operator's opening posture, and the solve starts from
+    # its joints as a rig starts from the robot's current ones: from the open hand, the
+    # fingertip-only cost lands on other branches of the fingers' redundancy.
+    solver.reset(finger[:, 0])
+    targets = solver.retarget(points)
     lo, hi = hand.jnt_range.T
     joint_targets = np.clip(targets.qpos, lo, hi)
 
     sim = sim_hand(pack)
-    scene = build_scene(sim, obj, dataclasses.replace(protocol, gravity=True))
+    scene = build_scene(sim, obj, protocol)
     patches = tactile_patches(scene, pack)
     cameras = tuple(CAMERAS[c] for c in record.cameras)
     names = tuple(f.name for f in pack.spec.fingers)

@@ -104,3 +104,34 @@ def test_report_json_is_identical_between_runs_but_timing(run_inputs):
     for key in first:
         if key not in ("timing", "device"):
             assert first[key] == second[key], key
+
+
+def test_dropped_episodes_count_as_attempts(run_inputs, tmp_path):
+    """A shard that kept only its successful episode still reports every attempt."""
+    import dataclasses
+
+    folder = tmp_path / "ball@0.060"
+    (folder / "episodes").mkdir(parents=True)
+    np.savez(folder / "episodes" / "0000.npz", t=np.arange(1, 11) * 0.1)
+    listing = {
+        "episodes": [{"index": 0, "grasp_id": "ball@0.060#0", "success": True,
+                      "fail_reason": "none"}],
+        "dropped": [{"grasp_id": "ball@0.060#1", "fail_reason": "dropped"},
+                    {"grasp_id": "ball@0.060#2", "fail_reason": "slipped"}],
+        "attempted": 3,
+        "succeeded": 1,
+        "fail_reasons": {"dropped": 1, "slipped": 1},
+    }  # fmt: skip
+    (folder / "episodes.json").write_text(json.dumps(listing))
+    inputs = dataclasses.replace(run_inputs, trajectories={"ball@0.060": folder})
+    data = report.compute(inputs)
+    r = data.report
+    assert (r["counts"]["episodes"], r["counts"]["episodes_success"]) == (3, 1)
+    assert r["episodes"]["episode_success_rate"] == pytest.approx(1 / 3)
+    assert r["episodes"]["fail_reasons"] == {"dropped": 1, "slipped": 1}
+    assert r["episodes"]["mean_length_s"] == pytest.approx(1.0)  # only the written one
+    (ball,) = [row for row in r["per_object"] if row["object"] == "ball"]
+    assert (ball["episodes"], ball["episode_success_rate"]) == (3, pytest.approx(1 / 3))
+    assert data.episode_length_s.shape == data.episode_success.shape == (1,)
+    assert report.count_items("trajectories", folder) == 3
+    assert report.violations(r) == []

@@ -36,8 +36,9 @@ class _Ctx:
         return np.random.default_rng(7)
 
 
-def _upstream(root: Path) -> Upstreams:
-    """One box shard with the golden LEAP grasp, validated, and a failed copy of it."""
+def _upstream(root: Path, copies: int = 0) -> Upstreams:
+    """One box shard with the golden LEAP grasp, validated, and a failed copy of it; with
+    `copies`, that many validated copies of it instead."""
     import trimesh
 
     with np.load(ARTIFACTS / "leap_box_grasp.npz") as z:
@@ -50,16 +51,17 @@ def _upstream(root: Path) -> Upstreams:
               "files": {"pieces": ["pieces/000.obj"]}}  # fmt: skip
     (obj / "object.json").write_text(json.dumps(record))
     (root / "grasps" / name).mkdir(parents=True)
+    ngrasp = copies or 2
     np.savez(
         root / "grasps" / name / "grasps.npz",
-        **{k: np.repeat(golden[k], 2, axis=0) for k in ("pregrasp", "grasp", "squeeze")},
+        **{k: np.repeat(golden[k], ngrasp, axis=0) for k in ("pregrasp", "grasp", "squeeze")},
         joint_names=golden["joint_names"],
     )
     (root / "validate" / name).mkdir(parents=True)
     np.savez(
         root / "validate" / name / "validation.npz",
-        success=np.array([True, False]),
-        contact_dist=np.zeros((2, 4)),
+        success=np.arange(ngrasp) < (copies or 1),
+        contact_dist=np.zeros((ngrasp, 4)),
     )
     return Upstreams(
         [
@@ -161,3 +163,19 @@ def test_retarget_mode_writes_joint_targets(tmp_path):
         assert [str(n) for n in z["joint_names"]] == list(pack.joint_names)
     listing = json.loads((out / "episodes.json").read_text())
     assert listing["episodes"][0]["source"] == "take1.npz"
+
+
+LIFT_EPISODES = 12  # episodes of the golden grasp, each with its own operator draw
+LIFT_SUCCESS = 0.9  # the issue's bar: validated grasps yield a successful lift
+
+
+def test_golden_grasp_lifts_in_nine_episodes_of_ten(tmp_path):
+    """With the stage's defaults (operator variability, tracking noise, DexPilot, physics),
+    a validated grasp is lifted and held in at least 90 % of its episodes."""
+    upstream = _upstream(tmp_path, copies=LIFT_EPISODES)
+    params = TrajectoriesParams(cameras=())
+    stage = TrajectoriesStage()
+    stage.run(stage.plan(upstream, params), upstream, params, _Ctx(tmp_path))
+    listing = json.loads((tmp_path / "out" / "box@0.043" / "episodes.json").read_text())
+    assert listing["attempted"] == LIFT_EPISODES
+    assert listing["succeeded"] >= LIFT_SUCCESS * LIFT_EPISODES, listing["fail_reasons"]
