@@ -24,7 +24,7 @@ stages:
   - id: trajectories
     uses: trajectories
     needs: [objects, grasps, validate]
-    with: {max_episodes: 4, cameras: [front], image_size: [64, 64]}
+    with: {cameras: [front], image_size: [64, 64]}
   - id: export
     uses: export
     needs: [trajectories, objects, grasps, validate]

@@ -136,9 +136,9 @@ def _normal_equations(
     hess_out: wp.array3d(dtype=wp.float64),
     grad_out: wp.array2d(dtype=wp.float64),
 ):
-    """Gauss-Newton Hessian J^T S J + 2 (gamma + delta) I and gradient J^T S e + 2 gamma q
-    + 2 delta (q - anchor).
+    """Gauss-Newton normal equations of the cost, regularisers included.
 
+    Hessian J^T S J + 2 (gamma + delta) I, gradient J^T S e + 2 gamma q + 2 delta (q - anchor).
     Accumulated in float64: projected pinches weigh 400 against gamma, and the normal
     equations are too ill-conditioned for a float32 Cholesky factorisation.
     """

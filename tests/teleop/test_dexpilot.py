@@ -84,3 +84,22 @@ def test_params_reject_bad_hysteresis():
     with pytest.raises(ValueError) as err:
         DexPilotParams(project_dist=0.05, escape_dist=0.03)
     assert str(err.value) == "escape_dist (0.03) must be >= project_dist (0.05)"
+
+
+def test_warm_start_from_the_robot_joints_keeps_their_branch(leap):
+    """Fingertips leave each finger's joints redundant: solved from the open hand, a held
+    pose is reached on another branch (up to 1.8 rad away); started from the robot's
+    joints (`reset(qpos)`, as a rig starts), the solution and the filter stay on them."""
+    q, _, human = _sequences(leap, nseq=8, nframe=20, reach=0.8)
+    goal, frames = q[:, -1], np.repeat(human[:, -1:], 3, axis=1)
+    params = DexPilotParams(project_dist=0.0, lpf_alpha=0.5, gamma=0.0, delta=2.0)
+    cold = DexPilot(leap, 8, params).retarget(frames)
+    assert np.abs(cold.raw[:, -1] - goal).max() > 0.5
+    solver = DexPilot(leap, 8, params)
+    solver.reset(goal)
+    warm = solver.retarget(frames)
+    np.testing.assert_allclose(warm.raw, np.repeat(goal[:, None], 3, axis=1), atol=1e-4)
+    np.testing.assert_allclose(warm.qpos, warm.raw, atol=1e-4)
+    with pytest.raises(ValueError) as err:
+        solver.reset(goal[:3])
+    assert str(err.value) == "qpos has shape (3, 16) (expected (8, 16))"

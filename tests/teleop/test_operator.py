@@ -53,3 +53,19 @@ def test_bad_ranges_are_rejected():
     with pytest.raises(ValueError) as err:
         OperatorParams(speed=(0.3, 0.1))
     assert str(err.value) == "speed: got [0.3, 0.1] (expected 0 <= min <= max)"
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_homing_arrives_straight_along_the_approach_axis(seed):
+    """Pre-grasp fingers sit about 1 cm from the object: the last `homing_s` of the reach
+    comes in along the approach axis, already oriented, with the hand opened wider."""
+    params = OperatorParams(tremor=0.0, overshoot_prob=1.0)
+    track = operator_track(PRE, GRASP, SQUEEZE, DOWN, params, np.random.default_rng(seed))
+    approach = np.flatnonzero(track.phase == Phase.APPROACH)
+    homing = approach[-int(np.ceil(params.homing_s * params.control_hz)) - 1 :]
+    offset = track.wrist_pos[homing] - PRE[:3]
+    along = offset @ -DOWN
+    np.testing.assert_allclose(offset, along[:, None] * -DOWN, atol=1e-9)
+    assert along[0] == pytest.approx(params.standoff) and np.all(np.diff(along) <= 1e-12)
+    np.testing.assert_allclose(track.wrist_quat[homing], np.repeat(PRE[None, 3:7], len(homing), 0))
+    assert np.all(track.finger_q[approach[0]] <= PRE[7:])  # GRASP flexes more than PRE

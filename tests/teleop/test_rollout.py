@@ -112,3 +112,21 @@ def test_lift_outcome_labels():
     broken = held.copy()
     broken[5, 1] = np.nan
     assert lift_outcome(broken, wrist, 0, 0.1) == "diverged"
+
+
+def test_the_object_weighs_from_the_lift_and_the_arm_carries_the_hand(
+    box_scene, leap_pack, box_poses
+):
+    from factory.sim.scene import initial_qpos
+    from factory.teleop.rollout import rollout
+
+    away = box_poses[0].copy()
+    away[0] += 0.3  # the hand well clear of the box
+    action = np.repeat(away[None], 20, 0)
+    qpos0 = initial_qpos(box_scene, away[None], np.array([0, 0, 0, 1.0, 0, 0, 0]))[0]
+    rec = rollout(box_scene, qpos0, action, gravity_from=10, control_dt=1 / 30, patches=[],
+                  tactile_grid=(4, 4))  # fmt: skip
+    np.testing.assert_allclose(rec.object_pose[:10, :3], 0.0, atol=1e-9)  # floating
+    fall = -rec.object_pose[-1, 2]
+    assert fall == pytest.approx(0.5 * 9.81 * (10 / 30) ** 2, rel=0.1)
+    np.testing.assert_allclose(rec.wrist_pose[:, :3], action[:, :3], atol=1e-3)  # no sag
