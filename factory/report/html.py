@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from factory.report.stats import roc_curve
 from factory.report.types import ReportData
+from factory.sim.statistics import roc_curve
 
 logger = logging.getLogger(__name__)
 

@@ -1,9 +1,8 @@
 """Compute `report/v1` (and the distributions the HTML report plots) from run outputs.
 
 Metric definitions follow DexGraspBench's `task=stat` (penetration, contact distance,
-contact consistency as max - min per-finger distance, FVR as cumulative PCA explained
-variance, ROC AUC of each energy against simulated success); see `schema.py` for each
-field.
+contact consistency as max - min per-finger distance; FVR and energy AUC from
+`factory.sim.statistics`); see `schema.py` for each field.
 """
 
 from __future__ import annotations
@@ -19,6 +18,7 @@ import numpy as np
 from factory.errors import InputError
 from factory.report.schema import SCHEMA
 from factory.report.types import ReportData, RunInputs
+from factory.sim.statistics import fvr, roc_auc
 
 logger = logging.getLogger(__name__)
 
@@ -41,64 +41,8 @@ def _rate(num: int, den: int) -> float | None:
     return num / den if den else None
 
 
-def roc_auc(scores: np.ndarray, positive: np.ndarray) -> float | None:
-    """Return the ROC AUC of `scores` as a classifier of `positive` (ties count half).
-
-    Equals the Mann-Whitney U statistic over (#positive x #negative); None when either
-    class is empty.
-    """
-    from scipy.stats import rankdata
-
-    positive = positive.astype(bool)
-    npos, nneg = int(positive.sum()), int((~positive).sum())
-    if npos == 0 or nneg == 0:
-        return None
-    ranks = rankdata(scores)
-    return float((ranks[positive].sum() - npos * (npos + 1) / 2) / (npos * nneg))
-
-
-def roc_curve(scores: np.ndarray, positive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return (false positive rate, true positive rate) over every threshold, from (0, 0)."""
-    order = np.argsort(-scores, kind="stable")
-    hits = positive.astype(bool)[order]
-    tpr = np.concatenate([[0.0], np.cumsum(hits) / max(hits.sum(), 1)])
-    fpr = np.concatenate([[0.0], np.cumsum(~hits) / max((~hits).sum(), 1)])
-    return fpr, tpr
-
-
-def fvr(features: np.ndarray) -> list[float]:
-    """Return the cumulative explained-variance ratios of the first five components.
-
-    Args:
-        features: (G, d) one row per grasp.
-
-    """
-    if len(features) < 2:
-        return []
-    centered = features - features.mean(axis=0)
-    singular = np.linalg.svd(centered, compute_uv=False)
-    variance = singular**2
-    if variance.sum() <= 0:
-        return []
-    ratio = np.cumsum(variance) / variance.sum()
-    return [float(r) for r in ratio[:FVR_COMPONENTS]]
-
-
-def grasp_features(qpos: np.ndarray) -> np.ndarray:
-    """Return DexGraspBench's diversity features: [root xyz, root axis-angle, joints].
-
-    Args:
-        qpos: (G, 7 + n) grasp poses, root quaternion wxyz, in the object frame.
-
-    """
-    quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
-    quat = np.where(quat[:, :1] < 0, -quat, quat)  # w >= 0: angle in [0, pi]
-    sin = np.linalg.norm(quat[:, 1:], axis=1)
-    angle = 2 * np.arctan2(sin, quat[:, 0])
-    axis = np.divide(
-        quat[:, 1:], sin[:, None], out=np.zeros_like(quat[:, 1:]), where=sin[:, None] > 0
-    )
-    return np.concatenate([qpos[:, :3], axis * angle[:, None], qpos[:, 7:]], axis=1)
+def _or_none(value: float) -> float | None:
+    return None if np.isnan(value) else value
 
 
 def _episodes(folder: Path) -> list[dict[str, Any]]:
@@ -217,9 +161,13 @@ def compute(inputs: RunInputs) -> ReportData:
                 dist_all.mean(axis=1) if dist_all.size else dist_all, 1e3
             ),
             "contact_consistency_mm_mean": _mean(consistency, 1e3),
-            "fvr": fvr(grasp_features(qpos_all)) if len(qpos_all) else [],
+            "fvr": [float(r) for r in fvr(qpos_all, FVR_COMPONENTS) if not np.isnan(r)]
+            if len(qpos_all)
+            else [],
             "energy_auc": {
-                term: roc_auc(-values, success_all) if len(values) == len(success_all) else None
+                term: _or_none(roc_auc(-values, success_all))
+                if len(values) == len(success_all)
+                else None
                 for term, values in energy_all.items()
             },
         },

@@ -4,9 +4,8 @@ Contact metrics follow DexGraspBench `_eval_pene_and_contact`: the object geoms 
 margin = gap = `contact_margin`, so contacts within that distance are reported with their
 signed distance but exert no force, and one collision pass at the grasp pose gives
 penetration (hand-object), self-penetration (hand-hand), the per-finger distance (capped
-at the margin), and the number of hand bodies within `contact_threshold`. The dataset
-statistics are the peer's `task=stat` report: SSR, object success rate, FVR diversity
-(PCA explained variance) and the ROC AUC of each energy term against success.
+at the margin), and the number of hand bodies within `contact_threshold`. Dataset
+statistics (SSR, FVR, energy AUC) are in `factory.sim.statistics`.
 """
 
 from __future__ import annotations
@@ -96,94 +95,3 @@ def contact_gate(metrics: ContactMetrics, scene: Scene, protocol: Protocol) -> n
     near = metrics.tip_dist < protocol.gate_distance  # (ngrasp, nfinger)
     others = np.delete(near, scene.thumb, axis=1).any(axis=1)
     return near[:, scene.thumb] & others
-
-
-def ssr(success: np.ndarray) -> float:
-    """Return the simulation success rate: successes / evaluated grasps (nan if none)."""
-    return float(np.mean(success)) if len(success) else float("nan")
-
-
-def object_success_rate(success_per_object: list[np.ndarray]) -> float:
-    """Return the fraction of objects (object x scale) with at least one successful grasp."""
-    if not success_per_object:
-        return float("nan")
-    return float(np.mean([bool(np.any(s)) for s in success_per_object]))
-
-
-def _axis_angle(q: np.ndarray) -> np.ndarray:
-    """(n, 4) wxyz -> (n, 3) axis-angle vectors (w made non-negative first)."""
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    q = np.where(q[:, :1] < 0.0, -q, q)
-    v = q[:, 1:]
-    s = np.linalg.norm(v, axis=-1, keepdims=True)
-    angle = 2.0 * np.arctan2(s, q[:, :1])
-    return np.where(s > 1e-12, v / np.maximum(s, 1e-12) * angle, 2.0 * v)
-
-
-def fvr(grasp_qpos: np.ndarray, ncomponent: int = 5) -> np.ndarray:
-    """Return the cumulative explained-variance ratios of the first PCA components.
-
-    The feature per grasp is [root translation (3), root axis-angle (3), joints (n)], the
-    hand pose in the object frame (grasps are stored in it). FVR is the first entry:
-    lower means more diverse.
-
-    Args:
-        grasp_qpos: (ngrasp, 7 + njoint) grasp poses in the object frame.
-        ncomponent: how many components to report.
-
-    Returns:
-        (min(ncomponent, nfeature),) cumulative ratios (nan if fewer than 2 grasps).
-
-    """
-    feature = np.concatenate(
-        [grasp_qpos[:, :3], _axis_angle(grasp_qpos[:, 3:7]), grasp_qpos[:, 7:]], axis=1
-    )
-    k = min(ncomponent, feature.shape[1])
-    if feature.shape[0] < 2:
-        return np.full(k, np.nan)
-    centred = feature - feature.mean(axis=0)
-    var = np.linalg.svd(centred, compute_uv=False) ** 2
-    total = var.sum()
-    if total <= 0.0:
-        return np.full(k, np.nan)
-    return np.cumsum(var / total)[:k]
-
-
-def roc_auc(score: np.ndarray, label: np.ndarray) -> float:
-    """Return the ROC AUC of `score` for the binary `label` (ties count half; nan if one class).
-
-    Args:
-        score: (n,) higher means more likely positive.
-        label: (n,) bool.
-
-    """
-    label = np.asarray(label, dtype=bool)
-    npos, nneg = int(label.sum()), int((~label).sum())
-    if npos == 0 or nneg == 0:
-        return float("nan")
-    order = np.argsort(score, kind="mergesort")
-    ranks = np.empty(len(score))
-    sorted_score = np.asarray(score)[order]
-    # Average ranks over ties (Mann-Whitney U).
-    _, first, counts = np.unique(sorted_score, return_index=True, return_counts=True)
-    for start, count in zip(first, counts, strict=True):
-        ranks[order[start : start + count]] = start + (count + 1) / 2.0
-    u = ranks[label].sum() - npos * (npos + 1) / 2.0
-    return float(u / (npos * nneg))
-
-
-def energy_auc(energies: dict[str, np.ndarray], success: np.ndarray) -> dict[str, float]:
-    """Return, per energy term, the ROC AUC of low energy predicting simulated success.
-
-    Args:
-        energies: term -> (ngrasp,) energy (lower is better).
-        success: (ngrasp,) bool.
-
-    Returns:
-        term -> AUC in [0, 1]; 0.5 is chance, 1 means energy ranks grasps perfectly.
-
-    """
-    return {
-        term: roc_auc(-np.asarray(e, dtype=np.float64), success)
-        for term, e in sorted(energies.items())
-    }

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import itertools
 import json
 
 import numpy as np
 import pytest
 
 from factory import report
-from factory.report.stats import fvr, grasp_features, roc_auc
 
 
 def _all(run_dir, stage, name, key):
@@ -45,32 +43,6 @@ def test_counts_and_grasp_quality(report_data, run_dir):
     )
     assert q["object_success_rate"] == 1.0
     assert set(q["energy_auc"]) == {"fc", "pen"}
-
-
-def test_auc_equals_pairwise_ordering():
-    rng = np.random.default_rng(0)
-    scores = np.round(rng.normal(size=40), 1)  # with ties
-    positive = rng.random(40) < 0.4
-    pairs = [
-        1.0 if a > b else 0.5 if a == b else 0.0
-        for a, b in itertools.product(scores[positive], scores[~positive])
-    ]
-    assert roc_auc(scores, positive) == pytest.approx(np.mean(pairs))
-    assert roc_auc(scores, np.ones(40, bool)) is None
-
-
-def test_fvr_is_cumulative_pca_variance():
-    rng = np.random.default_rng(1)
-    x = rng.normal(size=(50, 8)) * np.arange(1, 9)
-    eig = np.sort(np.linalg.eigvalsh(np.cov(x.T)))[::-1]
-    np.testing.assert_allclose(fvr(x), np.cumsum(eig)[:5] / eig.sum(), rtol=1e-10)
-    assert fvr(x[:1]) == []
-
-
-def test_grasp_features_axis_angle():
-    half = np.pi / 4  # 90 degrees about z
-    qpos = np.array([[0.1, 0.2, 0.3, np.cos(half), 0, 0, np.sin(half), 0.5]])
-    np.testing.assert_allclose(grasp_features(qpos), [[0.1, 0.2, 0.3, 0, 0, np.pi / 2, 0.5]])
 
 
 def test_episodes_per_object_and_timing(report_data):
