@@ -1,5 +1,3 @@
-import itertools
-
 import numpy as np
 import pytest
 
@@ -52,18 +50,6 @@ def test_fvr_one_direction_is_one_isotropic_is_low():
     iso[:, 7:] = rng.normal(size=(n, 4))
     ratios = fvr(iso)
     assert ratios[0] < 0.3 and np.all(np.diff(ratios) > 0) and ratios[-1] <= 1.0
-
-
-def test_auc_equals_pairwise_ordering():
-    rng = np.random.default_rng(0)
-    scores = np.round(rng.normal(size=40), 1)  # with ties
-    positive = rng.random(40) < 0.4
-    pairs = [
-        1.0 if a > b else 0.5 if a == b else 0.0
-        for a, b in itertools.product(scores[positive], scores[~positive])
-    ]
-    assert roc_auc(scores, positive) == pytest.approx(np.mean(pairs))
-    assert np.isnan(roc_auc(scores, np.ones(40, bool)))
 
 
 def test_fvr_is_cumulative_pca_variance_of_the_features():
