@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
 from factory.errors import InputError
+from factory.hands.source import pack_files
 from factory.pipeline.stage import RunContext, ShardPlan, Stage, Upstream, register
 
 EPISODES_DIR = "episodes"
@@ -39,7 +39,8 @@ class TrajectoriesParams:
     """Parameters of the trajectories stage.
 
     Attributes:
-        hand: hand pack name or YAML path.
+        hand: hand pack name or YAML path; in `synthesize` mode it defaults to the grasps
+            stage's hand (and must equal it), in `retarget` mode it is required.
         mode: `synthesize` (episodes from validated grasps) or `retarget` (human
             recordings to the hand).
         recordings: `retarget` mode: glob of keypoint `.npz` files, relative to the
@@ -85,7 +86,7 @@ class TrajectoriesParams:
         tactile_grid: (H, W) taxels per fingertip.
     """
 
-    hand: str = "leap"
+    hand: str | None = None
     mode: Literal["synthesize", "retarget"] = "synthesize"
     recordings: str | None = None
     protocol: str = "factory"
@@ -115,6 +116,8 @@ class TrajectoriesParams:
     def __post_init__(self):
         if self.mode == "retarget" and not self.recordings:
             raise ValueError("recordings: missing (expected a glob of .npz files in retarget mode)")
+        if self.mode == "retarget" and not self.hand:
+            raise ValueError("hand: missing (expected a hand pack name or path in retarget mode)")
         if self.max_episodes < 0:
             raise ValueError(f"max_episodes: got {self.max_episodes!r} (expected int >= 0)")
         if self.timestep <= 0.0:
@@ -186,20 +189,25 @@ class TrajectoriesStage(Stage):
     def plan(self, upstream: Upstream, params: TrajectoriesParams) -> list[ShardPlan]:
         """Return one shard per grasps shard, or one per recording file."""
         if params.mode == "retarget":
-            base = Path(getattr(upstream, "pipeline_dir", Path.cwd()))
+            base = upstream.pipeline_dir
             files = sorted(base.glob(params.recordings))
             if not files:
                 raise InputError(
                     f"recordings: {params.recordings!r} matches no file in {base} "
                     "(expected keypoint .npz files)"
                 )
-            return [ShardPlan(name=f.stem, files=(f,), meta={"file": f.name}) for f in files]
+            pack = pack_files(params.hand)
+            return [ShardPlan(name=f.stem, files=(f, *pack), meta={"file": f.name}) for f in files]
         grasps = upstream.of_type("grasps")
         validate = upstream.of_type("validate")
         objects = upstream.of_type("objects")
+        files = pack_files(_hand(upstream, params))
         return [
             ShardPlan(
-                name=name, inputs={grasps.id: (name,), validate.id: (name,), objects.id: (name,)}
+                name=name,
+                inputs={grasps.id: (name,), validate.id: (name,), objects.id: (name,)},
+                files=files,
+                items=params.max_episodes or grasps.params.n_seeds,
             )
             for name in grasps.shards
         ]
@@ -214,12 +222,23 @@ class TrajectoriesStage(Stage):
         """Write each shard's episodes."""
         from factory.hands import load_hand
 
-        pack = load_hand(params.hand)
+        pack = load_hand(params.hand if params.mode == "retarget" else _hand(upstream, params))
         if params.mode == "retarget":
             _run_retarget(shards, pack, params, ctx)
             return
         for shard in shards:
             _run_synthesize(shard, pack, upstream, params, ctx)
+
+
+def _hand(upstream: Upstream, params: TrajectoriesParams) -> str:
+    """Return the hand of the grasps the episodes replay (one source of truth)."""
+    hand = upstream.of_type("grasps").params.hand
+    if params.hand is not None and params.hand != hand:
+        raise InputError(
+            f"stages[trajectories].with.hand: got {params.hand!r} but the grasps are for "
+            f"{hand!r} (expected {hand!r}, or leave hand out)"
+        )
+    return hand
 
 
 def _run_retarget(shards, pack, params: TrajectoriesParams, ctx: RunContext) -> None:

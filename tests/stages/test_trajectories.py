@@ -7,33 +7,11 @@ import pytest
 
 from factory.errors import InputError
 from factory.pipeline.context import Upstreams, UpstreamView
-from factory.pipeline.stage import ShardPlan
+from factory.stages.grasps import GraspParams
 from factory.stages.trajectories import TrajectoriesParams, TrajectoriesStage
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 ARTIFACTS = Path(__file__).parents[1] / "artifacts" / "sim"
-
-
-class _Progress:
-    def __init__(self):
-        self.items = 0
-
-    def advance(self, items: int = 1) -> None:
-        self.items += items
-
-
-class _Ctx:
-    def __init__(self, root: Path):
-        self.device, self.pipeline_dir, self.root = "cpu", root, root
-        self.progress = _Progress()
-
-    def out(self, shard: ShardPlan) -> Path:
-        path = self.root / "out" / shard.name
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-
-    def rng(self, shard: ShardPlan) -> np.random.Generator:
-        return np.random.default_rng(7)
 
 
 def _upstream(root: Path, copies: int = 0) -> Upstreams:
@@ -65,13 +43,17 @@ def _upstream(root: Path, copies: int = 0) -> Upstreams:
     )
     return Upstreams(
         [
-            UpstreamView(id=i, uses=i, params=None, shards=[name], root=root)
-            for i in ("objects", "grasps", "validate")
+            UpstreamView(id=i, uses=i, params=params, shards=[name], root=root)
+            for i, params in (
+                ("objects", None),
+                ("grasps", GraspParams(hand="leap", n_seeds=ngrasp)),
+                ("validate", None),
+            )
         ]
     )
 
 
-def test_validated_grasp_becomes_a_recorded_lift_episode(tmp_path):
+def test_validated_grasp_becomes_a_recorded_lift_episode(tmp_path, stage_context):
     from factory.dataset.artifacts import read_trajectory_shard
 
     upstream = _upstream(tmp_path)
@@ -80,9 +62,9 @@ def test_validated_grasp_becomes_a_recorded_lift_episode(tmp_path):
     plans = stage.plan(upstream, params)
     assert [p.name for p in plans] == ["box@0.043"]
     assert dict(plans[0].inputs) == {k: ("box@0.043",) for k in ("grasps", "validate", "objects")}
-    ctx = _Ctx(tmp_path)
+    ctx = stage_context("trajectories")
     stage.run(plans, upstream, params, ctx)
-    out = tmp_path / "out" / "box@0.043"
+    out = ctx.out(plans[0])
     listing = json.loads((out / "episodes.json").read_text())
     assert listing["attempted"] == 1  # only the validated grasp
     (entry,) = listing["episodes"]
@@ -110,15 +92,14 @@ def test_retarget_mode_plans_one_shard_per_recording(tmp_path):
     (tmp_path / "rec").mkdir()
     for name in ("b", "a"):
         np.savez(tmp_path / "rec" / f"{name}.npz", keypoints=np.zeros((2, 21, 3)))
-    upstream = Upstreams([])
-    upstream.pipeline_dir = tmp_path
-    params = TrajectoriesParams(mode="retarget", recordings="rec/*.npz")
+    upstream = Upstreams([], tmp_path)
+    params = TrajectoriesParams(mode="retarget", hand="leap", recordings="rec/*.npz")
     plans = TrajectoriesStage().plan(upstream, params)
     assert [p.name for p in plans] == ["a", "b"]
-    assert plans[0].files == (tmp_path / "rec" / "a.npz",)
+    assert plans[0].files[0] == tmp_path / "rec" / "a.npz"  # then the hand pack's files
     with pytest.raises(InputError) as err:
         TrajectoriesStage().plan(
-            upstream, TrajectoriesParams(mode="retarget", recordings="x/*.npz")
+            upstream, TrajectoriesParams(mode="retarget", hand="leap", recordings="x/*.npz")
         )
     assert str(err.value) == (
         f"recordings: 'x/*.npz' matches no file in {tmp_path} (expected keypoint .npz files)"
@@ -130,6 +111,9 @@ def test_params_errors():
         TrajectoriesParams(mode="retarget")
     assert str(err.value) == "recordings: missing (expected a glob of .npz files in retarget mode)"
     with pytest.raises(ValueError) as err:
+        TrajectoriesParams(mode="retarget", recordings="r/*.npz")
+    assert str(err.value) == "hand: missing (expected a hand pack name or path in retarget mode)"
+    with pytest.raises(ValueError) as err:
         TrajectoriesParams(cameras=("front", "side", "top"))
     assert str(err.value) == (
         "cameras: got ['front', 'side', 'top'] (expected at most two of front, side, top)"
@@ -139,7 +123,7 @@ def test_params_errors():
     assert str(err.value) == "speed: got [0.5, 0.2] (expected 0 <= min <= max)"
 
 
-def test_retarget_mode_writes_joint_targets(tmp_path):
+def test_retarget_mode_writes_joint_targets(tmp_path, stage_context):
     from factory.hands import load_hand
     from factory.teleop.keypoints import HumanHandParams, humanize, robot_keypoints
 
@@ -150,13 +134,13 @@ def test_retarget_mode_writes_joint_targets(tmp_path):
     )
     (tmp_path / "rec").mkdir()
     np.savez(tmp_path / "rec" / "take1.npz", keypoints=kp[0], t=np.arange(10) / 15.0)
-    upstream = Upstreams([])
-    upstream.pipeline_dir = tmp_path
-    params = TrajectoriesParams(mode="retarget", recordings="rec/*.npz")
+    upstream = Upstreams([], tmp_path)
+    params = TrajectoriesParams(mode="retarget", hand="leap", recordings="rec/*.npz")
     stage = TrajectoriesStage()
     plans = stage.plan(upstream, params)
-    stage.run(plans, upstream, params, _Ctx(tmp_path))
-    out = tmp_path / "out" / "take1"
+    ctx = stage_context("trajectories")
+    stage.run(plans, upstream, params, ctx)
+    out = ctx.out(plans[0])
     with np.load(out / "episodes" / "0000.npz") as z:
         assert z["action"].shape == (10, 7 + len(pack.joint_names))
         np.testing.assert_allclose(z["t"], np.arange(10) / 15.0)
@@ -169,13 +153,25 @@ LIFT_EPISODES = 12  # episodes of the golden grasp, each with its own operator d
 LIFT_SUCCESS = 0.9  # the issue's bar: validated grasps yield a successful lift
 
 
-def test_golden_grasp_lifts_in_nine_episodes_of_ten(tmp_path):
+def test_golden_grasp_lifts_in_nine_episodes_of_ten(tmp_path, stage_context):
     """With the stage's defaults (operator variability, tracking noise, DexPilot, physics),
     a validated grasp is lifted and held in at least 90 % of its episodes."""
     upstream = _upstream(tmp_path, copies=LIFT_EPISODES)
     params = TrajectoriesParams(cameras=())
     stage = TrajectoriesStage()
-    stage.run(stage.plan(upstream, params), upstream, params, _Ctx(tmp_path))
-    listing = json.loads((tmp_path / "out" / "box@0.043" / "episodes.json").read_text())
+    plans = stage.plan(upstream, params)
+    ctx = stage_context("trajectories")
+    stage.run(plans, upstream, params, ctx)
+    listing = json.loads((ctx.out(plans[0]) / "episodes.json").read_text())
     assert listing["attempted"] == LIFT_EPISODES
     assert listing["succeeded"] >= LIFT_SUCCESS * LIFT_EPISODES, listing["fail_reasons"]
+
+
+def test_a_hand_other_than_the_grasps_is_refused(tmp_path):
+    upstream = _upstream(tmp_path)
+    with pytest.raises(InputError) as err:
+        TrajectoriesStage().plan(upstream, TrajectoriesParams(hand="shadow"))
+    assert str(err.value) == (
+        "stages[trajectories].with.hand: got 'shadow' but the grasps are for 'leap' "
+        "(expected 'leap', or leave hand out)"
+    )
