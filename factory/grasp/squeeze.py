@@ -1,9 +1,10 @@
 """Squeeze poses: where the fingers are commanded past the grasp so they press the object.
 
 - `extrapolate` (BODex, reference §7): root of the grasp, joints 2 q_grasp - q_pregrasp.
-- `wrench` (Dexonomy's rule, §7): joints q_grasp + gain * J^T F with F_i = (mean QP normal
-  force of contact i over the six target wrenches) * inward normal i, J the contact
-  Jacobian, evaluated by a tape through FK; the root stays at the grasp.
+- `wrench` (Dexonomy's rule, §7): joints q_grasp + gain * J^T F with F_i the mean QP force
+  of contact i over the six target wrenches (normal and friction parts, in the world
+  frame), J the contact Jacobian, evaluated by a tape through FK; the root stays at the
+  grasp.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import logging
 import numpy as np
 import warp as wp
 
+from factory.grasp.wrench import contact_frame
 from factory.hands.kinematics import HandKinematics
 
 wp.set_module_options({"enable_backward": False})
@@ -44,11 +46,20 @@ def _contact_force(
     force_out: wp.array2d(dtype=wp.vec3),
 ):
     graspid, contactid = wp.tid()
-    f = float(0.0)  # noqa: UP018 (dynamic Warp variable)
+    # the QP's contact frame: inward normal n (-outward) and its tangents d, e
+    n = -normal_in[graspid, contactid]
+    d, e = contact_frame(n)
+    f = wp.vec3(0.0)
     for j in range(6):
-        f += force_in[3 * contactid, graspid * 6 + j]
-    # the finger pushes along the inward normal (-outward)
-    force_out[graspid, contactid] = -(f / 6.0) * normal_in[graspid, contactid]
+        pid = graspid * 6 + j
+        f += (
+            force_in[3 * contactid, pid] * n
+            + force_in[3 * contactid + 1, pid] * d
+            + force_in[3 * contactid + 2, pid] * e
+        )
+    # the friction parts keep the mean of the six force sets near zero net force, so the
+    # squeeze does not push the object away (normal parts alone need not balance)
+    force_out[graspid, contactid] = f / 6.0
 
 
 def squeeze_wrench(

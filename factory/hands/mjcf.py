@@ -16,23 +16,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from factory.geometry.rotations import quat_mul, quat_rotate
 from factory.hands.types import HandPack
 
 logger = logging.getLogger(__name__)
 
 _OPTION_FIELDS = ("timestep", "impratio", "cone", "integrator", "noslip_iterations", "jacobian")
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.empty(4)
-    mujoco.mju_mulQuat(out, a, b)
-    return out
-
-
-def _rotate(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
-    out = np.empty(3)
-    mujoco.mju_rotVecQuat(out, vec, quat)
-    return out
 
 
 def _fold_locked(spec: mujoco.MjSpec, source: mujoco.MjModel, locked: Mapping[str, float]) -> None:
@@ -48,11 +37,11 @@ def _fold_locked(spec: mujoco.MjSpec, source: mujoco.MjModel, locked: Mapping[st
         if source.jnt_type[jntid] == mujoco.mjtJoint.mjJNT_HINGE:
             turn = np.empty(4)
             mujoco.mju_axisAngle2Quat(turn, axis, value)
-            new_quat = _quat_mul(quat, turn)
-            pos = pos + _rotate(quat, anchor) - _rotate(new_quat, anchor)
+            new_quat = quat_mul(quat, turn)
+            pos = pos + quat_rotate(quat, anchor) - quat_rotate(new_quat, anchor)
             quat = new_quat
         else:
-            pos = pos + _rotate(quat, axis) * value
+            pos = pos + quat_rotate(quat, axis) * value
         folded[bodyid] = (pos, quat)
     for bodyid, (pos, quat) in folded.items():
         body = spec.body(source.body(bodyid).name)

@@ -22,29 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from factory.geometry.rotations import quat_mul, quat_rotate
 from factory.sim.types import GraspSet
 
 logger = logging.getLogger(__name__)
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
-
-
-def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    qv = np.concatenate([np.zeros(v.shape[:-1] + (1,)), v], axis=-1)
-    conj = q * np.array([1.0, -1.0, -1.0, -1.0])
-    return _quat_mul(_quat_mul(q, qv), conj)[..., 1:]
 
 
 def to_export_qpos(
@@ -67,8 +48,8 @@ def to_export_qpos(
     """
     pos, quat = np.asarray(root_offset[0], float), np.asarray(root_offset[1], float)
     out = np.empty_like(qpos)
-    out[:, :3] = qpos[:, :3] + _rotate(qpos[:, 3:7], np.broadcast_to(pos, qpos[:, :3].shape))
-    out[:, 3:7] = _quat_mul(qpos[:, 3:7], np.broadcast_to(quat, qpos[:, 3:7].shape))
+    out[:, :3] = qpos[:, :3] + quat_rotate(qpos[:, 3:7], np.broadcast_to(pos, qpos[:, :3].shape))
+    out[:, 3:7] = quat_mul(qpos[:, 3:7], np.broadcast_to(quat, qpos[:, 3:7].shape))
     cols = [7 + list(joint_names).index(j) for j in joint_order]
     out[:, 7:] = qpos[:, cols]
     return out

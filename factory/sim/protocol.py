@@ -12,39 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from factory.geometry.rotations import align_hemisphere, quat_mul, slerp
 from factory.sim.scene import initial_qpos
 from factory.sim.types import AngleCheck, FailReason, GraspSet, Protocol, Scene, Schedule
-
-
-def _align(q_ref: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Flip `q` into the hemisphere of `q_ref` (same rotation, shortest path)."""
-    sign = np.where(np.sum(q_ref * q, axis=-1, keepdims=True) < 0.0, -1.0, 1.0)
-    return q * sign
-
-
-def slerp(q0: np.ndarray, q1: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Interpolate unit quaternions along the shortest arc.
-
-    Args:
-        q0: (n, 4) start, wxyz.
-        q1: (n, 4) end, wxyz.
-        t: (k,) fractions in [0, 1].
-
-    Returns:
-        (n, k, 4) quaternions in the hemisphere of `q0`.
-
-    """
-    q0 = q0 / np.linalg.norm(q0, axis=-1, keepdims=True)
-    q1 = _align(q0, q1 / np.linalg.norm(q1, axis=-1, keepdims=True))
-    cos = np.clip(np.sum(q0 * q1, axis=-1), -1.0, 1.0)[:, None, None]  # (n, 1, 1)
-    theta = np.arccos(cos)
-    sin = np.sin(theta)
-    t = t[None, :, None]
-    small = sin < 1e-9
-    w0 = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / np.where(small, 1.0, sin))
-    w1 = np.where(small, t, np.sin(t * theta) / np.where(small, 1.0, sin))
-    q = w0 * q0[:, None, :] + w1 * q1[:, None, :]
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
 def make_schedule(
@@ -73,7 +43,7 @@ def make_schedule(
     for a, b in (("pregrasp", "grasp"), ("grasp", "squeeze")):
         pa, pb = getattr(grasps, a), getattr(grasps, b)
         pos.append(pa[:, None, :3] + t[None, :, None] * (pb - pa)[:, None, :3])
-        qa = _align(q_start, pa[:, 3:7])
+        qa = align_hemisphere(q_start, pa[:, 3:7])
         quat.append(slerp(qa, pb[:, 3:7], t))
         targets.append(ctrl[a][:, None] + t[None, :, None] * (ctrl[b] - ctrl[a])[:, None])
     object_pose = np.asarray(object_pose, dtype=np.float64)
@@ -84,20 +54,6 @@ def make_schedule(
         qpos0=initial_qpos(scene, grasps.pregrasp, object_pose),
         ctrl0=ctrl["pregrasp"],
         object_pose0=object_pose,
-    )
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
     )
 
 
@@ -119,7 +75,7 @@ def rotation_angle_deg(q_ref: np.ndarray, q: np.ndarray, mode: AngleCheck) -> np
     """
     inv = q_ref * np.array([1.0, -1.0, -1.0, -1.0])
     inv = inv / np.sum(q_ref * q_ref, axis=-1, keepdims=True)
-    w = _quat_mul(q, inv)[..., 0]
+    w = quat_mul(q, inv)[..., 0]
     if mode is AngleCheck.ABS:
         w = np.minimum(np.abs(w), 1.0)
     else:

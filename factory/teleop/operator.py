@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from factory.geometry.rotations import quat_from_axis_angle, quat_mul, quat_rotate, slerp
+
 logger = logging.getLogger(__name__)
 
 
@@ -123,44 +125,9 @@ def minimum_jerk(s: np.ndarray) -> np.ndarray:
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        -1,
-    )
-
-
-def _axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
-    half = 0.5 * np.asarray(angle)[..., None]
-    return np.concatenate([np.cos(half), np.sin(half) * axis], -1)
-
-
-def _rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
-    w, u = quat[..., :1], quat[..., 1:]
-    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
-
-
-def slerp(a: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Return unit quaternions (wxyz) between `a` and `b` (4,) at fractions `s` (T,)."""
-    a = a / np.linalg.norm(a)
-    b = b / np.linalg.norm(b)
-    dot = float(a @ b)
-    if dot < 0.0:
-        b, dot = -b, -dot
-    theta = np.arccos(min(dot, 1.0))
-    if theta < 1e-6:
-        q = a[None] * (1 - s[:, None]) + b[None] * s[:, None]
-    else:
-        q = (np.sin((1 - s) * theta)[:, None] * a + np.sin(s * theta)[:, None] * b) / np.sin(theta)
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
+def _slerp(a: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Return (T, 4) rotations from `a` to `b` (4,) at fractions `s` (T,)."""
+    return slerp(a[None], b[None], s)[0]
 
 
 def _tremor(n: int, params: OperatorParams, rng: np.random.Generator) -> np.ndarray:
@@ -203,14 +170,16 @@ def operator_track(
     tilt = np.deg2rad(params.cone_deg) * np.sqrt(rng.uniform())
     helper = np.array([1.0, 0, 0]) if abs(approach[0]) < 0.9 else np.array([0, 1.0, 0])
     side = np.cross(approach, helper)
-    side = _rotate(_axis_angle(approach, rng.uniform(0, 2 * np.pi)), side / np.linalg.norm(side))
-    back = _rotate(_axis_angle(side, tilt), -approach)
+    side = quat_rotate(
+        quat_from_axis_angle(approach, rng.uniform(0, 2 * np.pi)), side / np.linalg.norm(side)
+    )
+    back = quat_rotate(quat_from_axis_angle(side, tilt), -approach)
     distance = rng.uniform(*params.distance)
     start_pos = pregrasp[:3] + distance * back
-    wobble = _axis_angle(
+    wobble = quat_from_axis_angle(
         rng.standard_normal(3), np.deg2rad(params.orientation_deg) * rng.standard_normal()
     )
-    start_quat = _quat_mul(wobble, pregrasp[3:7])
+    start_quat = quat_mul(wobble, pregrasp[3:7])
 
     # Transport: to the stand-off behind the pre-grasp, already oriented.
     standoff = pregrasp[:3] - params.standoff * approach
@@ -223,7 +192,7 @@ def operator_track(
     overshoot = rng.uniform() < params.overshoot_prob
     end = standoff + rng.uniform(*params.overshoot) * approach if overshoot else standoff
     pos = [start_pos + minimum_jerk(s_warp)[:, None] * (end - start_pos)]
-    quat = [slerp(start_quat, pregrasp[3:7], minimum_jerk(s_warp))]
+    quat = [_slerp(start_quat, pregrasp[3:7], minimum_jerk(s_warp))]
     if overshoot:
         # Past the stand-off along the approach, then corrected back.
         n_fix = max(int(np.ceil(0.3 / dt)), 2)
@@ -248,7 +217,7 @@ def operator_track(
     def segment(a, b, seconds, phase):
         n = max(int(np.ceil(seconds / dt)), 1)
         s = minimum_jerk(np.arange(1, n + 1) / n)
-        return a[:3] + s[:, None] * (b[:3] - a[:3]), slerp(a[3:7], b[3:7], s), \
+        return a[:3] + s[:, None] * (b[:3] - a[:3]), _slerp(a[3:7], b[3:7], s), \
             a[None, 7:] + s[:, None] * (b[7:] - a[7:]), np.full(n, phase)  # fmt: skip
 
     lifted = squeeze.copy()

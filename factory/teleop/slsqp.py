@@ -12,21 +12,10 @@ import logging
 import numpy as np
 from scipy.optimize import minimize
 
+from factory.geometry.rotations import quat_to_mat
 from factory.teleop.types import DexPilotParams, RetargetHand, RetargetResult, VectorKind
 
 logger = logging.getLogger(__name__)
-
-
-def _quat_to_mat(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
 
 
 def _axis_angle_mat(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -68,7 +57,7 @@ def forward_tree(
 
     """
     nbatch = q.shape[0]
-    body_rot = _quat_to_mat(body_quat)
+    body_rot = quat_to_mat(body_quat)
     nbody, nq = len(body_parent), q.shape[1]
     xpos = np.zeros((nbatch, nbody, 3))
     xmat = np.zeros((nbatch, nbody, 3, 3))

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
+from factory.geometry.rotations import slerp
 from factory.sim import AngleCheck, get_preset, rotation_angle_deg
-from factory.sim.protocol import block_verdict, check_steps, make_schedule, slerp
+from factory.sim.protocol import block_verdict, check_steps, make_schedule
 from factory.sim.types import FailReason
 
 
