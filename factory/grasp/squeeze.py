@@ -57,8 +57,7 @@ def _contact_force(
             + force_in[3 * contactid + 1, pid] * d
             + force_in[3 * contactid + 2, pid] * e
         )
-    # the friction parts keep the mean of the six force sets near zero net force, so the
-    # squeeze does not push the object away (normal parts alone need not balance)
+    # the whole QP force, as Dexonomy's rule: the six force sets' mean resists no wrench
     force_out[graspid, contactid] = f / 6.0
 
 

@@ -150,7 +150,7 @@ def reasons(stage_id: str, old: Mapping[str, Any] | None, new: Mapping[str, Any]
     Returns:
         Reasons from the closed vocabulary: `stage type a -> b`, `version 1 -> 2`,
         `code of M changed`, `param S.K changed`, `input S[x] changed`,
-        `file P changed`, `meta K changed`, `package P changed`; `key changed` when
+        `file P changed`, `file order changed`, `meta K changed`, `package P changed`; `key changed` when
         the stored record is too old to compare.
     """
     if not isinstance(old, Mapping) or set(old) != set(new):
@@ -164,8 +164,8 @@ def reasons(stage_id: str, old: Mapping[str, Any] | None, new: Mapping[str, Any]
     out += [f"param {p} changed" for p in _param_changes(old["params"], new["params"], stage_id)]
     out += [f"input {i} changed" for i in _changed(old["inputs"], new["inputs"])]
     if list(old["files"].values()) != list(new["files"].values()):
-        moved = _changed(old["files"], new["files"]) or list(new["files"])
-        out += [f"file {f} changed" for f in moved]
+        changed = _changed(old["files"], new["files"])
+        out += [f"file {f} changed" for f in changed] or ["file order changed"]
     out += [f"meta {k} changed" for k in _changed(old["meta"], new["meta"])]
     out += [f"package {p} changed" for p in _changed(old["packages"], new["packages"])]
     return out or ["key changed"]

@@ -38,6 +38,9 @@ def test_reasons_name_each_changed_ingredient():
         "package numpy changed",
     ]
     assert keys.reasons("grasps", {"old": 1}, new) == ["key changed"]
+    two = dict(INGREDIENTS, files={"a.xml": "1", "b.stl": "2"})
+    swapped = dict(INGREDIENTS, files={"b.stl": "2", "a.xml": "1"})
+    assert keys.reasons("objects", two, swapped) == ["file order changed"]
 
 
 def test_package_versions_do_not_import_packages():
