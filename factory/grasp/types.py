@@ -31,11 +31,13 @@ class Squeeze(enum.StrEnum):
 
 @dataclass(frozen=True, kw_only=True)
 class SynthesisOptions:
-    """Everything that shapes one grasp-synthesis run; defaults are BODex's (§8).
+    """Everything that shapes one grasp-synthesis run; defaults are BODex's (§8) but where noted.
 
     Attributes:
         energy: force-closure energy of the coarse stage (`bodex`, `dfc` or `tdg`).
-        squeeze: squeeze rule (`extrapolate` or `wrench`).
+        squeeze: squeeze rule (`extrapolate`, BODex's, or `wrench`, the default: on the
+            quickstart objects it held 49% of grasps against 33% for `extrapolate`, whose
+            2 q_grasp - q_pregrasp pushes unevenly and ejects the object).
         n_seeds: grasps synthesised per object shard.
         mu: friction coefficient of the synthesis QP (BODex 0.1; the benchmark simulates 0.6).
         f_min: lower bound of each contact's normal force in the QP.
@@ -56,7 +58,8 @@ class SynthesisOptions:
         w_dist: weight of the contact-distance energy (coarse) and of the pull to the coarse
             targets (fine); BODex 1000, tuned here with `w_regu` for sphere contacts.
         w_regu: weight of the fine stage's signed-distance term (BODex 10 with GJK on link
-            meshes; 1000 here, where fine contacts lie on the links' collision spheres).
+            meshes; 3000 here, where the fine contact is the nearest of the link's sampled
+            surface points: below it fewer fingertips reach the surface).
         w_pen: weight of hand-object penetration.
         w_spen: weight of self-penetration.
         pen_margin: hand-object activation distance of the penetration energy, m (cuRobo's
@@ -73,12 +76,13 @@ class SynthesisOptions:
         jitter_roll_deg: roll jitter about the approach axis, degrees (+-).
         jitter_tilt_deg: jitter of the other two rotation axes, degrees (+-).
         squeeze_gain: wrench squeeze: joint displacement per unit of J^T F (normalised QP
-            force times metres), rad.
+            force times metres), rad (1.5 held most quickstart grasps; 0.75 is too weak,
+            6 pushes the object out).
 
     """
 
     energy: Literal["bodex", "dfc", "tdg"] = "bodex"
-    squeeze: Literal["extrapolate", "wrench"] = "extrapolate"
+    squeeze: Literal["extrapolate", "wrench"] = "wrench"
     n_seeds: int = 20
     mu: float = 0.1
     f_min: float = 0.01
@@ -97,7 +101,7 @@ class SynthesisOptions:
     fine_interval: int = 5
     w_energy: float = 100.0
     w_dist: float = 100.0
-    w_regu: float = 1000.0
+    w_regu: float = 3000.0
     w_pen: float = 100.0
     w_spen: float = 100.0
     pen_margin: float = 0.0005
@@ -112,7 +116,7 @@ class SynthesisOptions:
     jitter_dist: float = 0.03
     jitter_roll_deg: float = 180.0
     jitter_tilt_deg: float = 15.0
-    squeeze_gain: float = 3.0
+    squeeze_gain: float = 1.5
 
     def __post_init__(self):
         # messages name the field so the spec loader points at its line (no "key:" prefix)

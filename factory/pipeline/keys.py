@@ -150,7 +150,8 @@ def reasons(stage_id: str, old: Mapping[str, Any] | None, new: Mapping[str, Any]
     Returns:
         Reasons from the closed vocabulary: `stage type a -> b`, `version 1 -> 2`,
         `code of M changed`, `param S.K changed`, `input S[x] changed`,
-        `file P changed`, `file order changed`, `meta K changed`, `package P changed`; `key changed` when
+        `file P changed`, `file order changed`, `meta K changed`, `package P changed`,
+        `seed changed`; `key changed` when
         the stored record is too old to compare.
     """
     if not isinstance(old, Mapping) or set(old) != set(new):
@@ -168,4 +169,6 @@ def reasons(stage_id: str, old: Mapping[str, Any] | None, new: Mapping[str, Any]
         out += [f"file {f} changed" for f in changed] or ["file order changed"]
     out += [f"meta {k} changed" for k in _changed(old["meta"], new["meta"])]
     out += [f"package {p} changed" for p in _changed(old["packages"], new["packages"])]
+    if old["seed"] != new["seed"]:
+        out.append("seed changed")
     return out or ["key changed"]

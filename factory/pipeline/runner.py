@@ -31,7 +31,7 @@ from factory.errors import FactoryError, InputError
 from factory.pipeline import keys as _keys
 from factory.pipeline import provenance
 from factory.pipeline.cache import Store
-from factory.pipeline.context import Upstreams, UpstreamView
+from factory.pipeline.context import Upstreams, UpstreamView, shard_seed
 from factory.pipeline.executors import (
     InlineExecutor,
     Outcome,
@@ -361,6 +361,8 @@ def plan(spec: PipelineSpec, selection: Selection = Selection()) -> Plan:
                 "files": files,
                 "meta": to_json(dict(shard.meta)),
                 "packages": versions,
+                # `ctx.rng(shard)` draws from this seed: a new pipeline seed is new data
+                "seed": shard_seed(spec.seed, stage_spec.id, shard.name),
             }
             key = _keys.key_of(ingredients)
             state, reasons = _state(store, stage_spec.id, shard.name, key, ingredients, selection)

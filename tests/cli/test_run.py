@@ -105,6 +105,15 @@ def test_dry_run_explains_why(tmp_path, factory_cli):
     ]
 
 
+def test_a_new_pipeline_seed_reruns_every_shard(tmp_path, factory_cli):
+    path = write(tmp_path)
+    assert factory_cli.run("run", str(path), pythonpath=PLUGINS).returncode == 0
+    path.write_text(path.read_text().replace("seed: 7", "seed: 8"))
+    done = factory_cli.run("run", str(path), "-n", pythonpath=PLUGINS)
+    assert done.returncode == 0
+    assert "  6 stale (seed changed): s000, s001, s002, s003, +2 more" in done.stdout.splitlines()
+
+
 def test_failure_names_shard_and_resume_command(tmp_path, factory_cli):
     path = write(tmp_path, TOY.replace("add: 1.0", "add: 1.0, fail: [s001]"))
     done = factory_cli.run("run", str(path), "-k", "--retries", "1", pythonpath=PLUGINS)

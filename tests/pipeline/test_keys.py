@@ -27,6 +27,7 @@ def test_reasons_name_each_changed_ingredient():
         inputs={"up[x]": "k2"},
         files={"x.obj": "def"},
         packages={"numpy": "3"},
+        seed=8,
     )
     old = dict(INGREDIENTS, params={"a": 1, "nested": {"b": 1}}, inputs={"up[x]": "k1"})
     assert keys.reasons("grasps", old, new) == [
@@ -36,6 +37,7 @@ def test_reasons_name_each_changed_ingredient():
         "input up[x] changed",
         "file x.obj changed",
         "package numpy changed",
+        "seed changed",
     ]
     assert keys.reasons("grasps", {"old": 1}, new) == ["key changed"]
     two = dict(INGREDIENTS, files={"a.xml": "1", "b.stl": "2"})

@@ -51,4 +51,5 @@ INGREDIENTS = {
     "files": {"x.obj": "abc"},
     "meta": {},
     "packages": {"numpy": "2"},
+    "seed": 7,
 }
