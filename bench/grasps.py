@@ -90,7 +90,7 @@ def main() -> None:
         "--jobs", type=int, default=1, help="CPU processes (Warp runs one thread each)"
     )
     parser.add_argument(
-        "--iters-scale", type=float, default=1.0, help="scale of the 300/100/100 schedule"
+        "--iters-scale", type=float, default=1.0, help="scale of the default schedule"
     )
     args = parser.parse_args()
     wp.config.quiet = True
@@ -104,7 +104,9 @@ def main() -> None:
     )
     base = SynthesisOptions(n_seeds=args.seeds)
     s = args.iters_scale
-    schedule = dict(n_coarse=round(300 * s), n_pregrasp=round(100 * s), n_grasp=round(100 * s))
+    schedule = {
+        name: round(getattr(base, name) * s) for name in ("n_coarse", "n_pregrasp", "n_grasp")
+    }
     for hand in hands:
         pack = load_hand(hand)
         rates = {}

@@ -25,3 +25,10 @@ def test_smoke_pipeline_runs_every_stage_then_does_no_work(factory_cli, tmp_path
     assert report["counts"]["episodes"] == 1  # kept even if the lift fails (keep_failed)
     check = factory_cli.run("dataset", "check", str(tmp_path / "out/export/dataset"))
     assert check.returncode == 0 and ": ok (1 files, 1 episodes)" in check.stdout
+    from mcap.reader import make_reader
+
+    (mcap,) = sorted((tmp_path / "out/export/dataset").glob("*.mcap"))
+    with open(mcap, "rb") as f:
+        attached = {a.name: a.data for a in make_reader(f).iter_attachments()}
+    pipeline = yaml.safe_load(attached["pipeline.yaml"])  # the resolved pipeline up to export
+    assert pipeline["name"] == "smoke" and "stats" not in [s["id"] for s in pipeline["stages"]]

@@ -92,6 +92,7 @@ class Context:
     Attributes:
         device: `cpu` or `cuda:N`.
         pipeline_dir: folder of the pipeline YAML.
+        pipeline_yaml: the resolved pipeline up to this stage (what its keys cover).
         logger: the stage's logger (`factory.stages.<id>`).
         progress: the stage's progress sink.
     """
@@ -104,9 +105,11 @@ class Context:
         pipeline_dir: Path,
         store: Store,
         progress: Progress,
+        pipeline_yaml: str = "",
     ):
         self.device = device
         self.pipeline_dir = pipeline_dir
+        self.pipeline_yaml = pipeline_yaml
         self.logger = logging.getLogger(f"factory.stages.{stage_id}")
         self.progress = progress
         self._stage_id = stage_id

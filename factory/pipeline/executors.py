@@ -51,6 +51,7 @@ class Task:
         seed: the pipeline seed.
         device: `cpu` or `cuda:N`.
         pipeline_dir: folder of the pipeline YAML.
+        pipeline_yaml: the resolved pipeline up to this stage (`PipelineSpec.resolved_yaml`).
         cpus: CPU cores the task needs (Ray).
         gpus: GPUs the task needs (Ray).
         attempt: 1 for the first try of these shards, then 2, 3, ...
@@ -68,6 +69,7 @@ class Task:
     seed: int
     device: str
     pipeline_dir: Path
+    pipeline_yaml: str
     cpus: float = 1.0
     gpus: float = 0.0
     attempt: int = 1
@@ -146,7 +148,15 @@ def run_task(task: Task, progress: Any = None) -> list[Outcome]:
     progress = progress or _NullProgress()
     _quiet_warp(task.device)
     store = Store(task.root)
-    ctx = Context(task.stage_id, task.seed, task.device, task.pipeline_dir, store, progress)
+    ctx = Context(
+        task.stage_id,
+        task.seed,
+        task.device,
+        task.pipeline_dir,
+        store,
+        progress,
+        task.pipeline_yaml,
+    )
     start = time.perf_counter()
     try:
         import_plugins(task.plugins)

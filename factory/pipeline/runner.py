@@ -473,6 +473,7 @@ def _tasks(
                 seed=spec.seed,
                 device=options.device,
                 pipeline_dir=spec.pipeline_dir,
+                pipeline_yaml=spec.resolved_yaml(stage.id),
                 cpus=stage.spec.resources.cpus,
                 gpus=stage.spec.resources.gpus,
             )

@@ -120,6 +120,29 @@ class PipelineSpec:
                 found.add(s.id)
         return found
 
+    def resolved_yaml(self, stage_id: str) -> str:
+        """Return, as YAML, what a stage's keys cover of the pipeline.
+
+        That is the name, the seed, and the stage with every stage it depends on (id, uses,
+        needs, resolved params): outputs may record it without breaking determinism.
+        """
+        closure = self.upstream([stage_id])
+        record = {
+            "name": self.name,
+            "seed": self.seed,
+            "stages": [
+                {
+                    "id": s.id,
+                    "uses": s.uses,
+                    "needs": list(s.needs),
+                    "with": _params.to_json(s.params),
+                }
+                for s in self.stages
+                if s.id in closure
+            ],
+        }
+        return yaml.safe_dump(record, sort_keys=False)
+
     def upstream(self, stage_ids: Iterable[str]) -> set[str]:
         """Return `stage_ids` and every stage they depend on, transitively."""
         found = set(stage_ids)

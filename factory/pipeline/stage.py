@@ -86,12 +86,16 @@ class RunContext(Protocol):
     Attributes:
         device: `cpu` or `cuda:N`.
         pipeline_dir: folder of the pipeline YAML (relative paths in params resolve here).
+        pipeline_yaml: the resolved pipeline up to this stage (name, seed, this stage and
+            every stage it depends on with their params), as YAML: what its keys cover,
+            so it can be recorded in outputs without breaking determinism.
         logger: the stage's logger.
         progress: the stage's progress sink.
     """
 
     device: str
     pipeline_dir: Path
+    pipeline_yaml: str
     logger: logging.Logger
     progress: Progress
 

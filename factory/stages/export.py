@@ -129,6 +129,7 @@ class ExportStage(Stage):
                 max_file_bytes=int(params.max_file_mb * 2**20),
                 split_fractions=tuple(params.splits),
                 include_failed_grasps=params.include_failed_grasps,
+                pipeline_yaml=ctx.pipeline_yaml.encode(),
                 pipeline_hash=_upstream_hash(upstream),
             )
             dataset.export(

@@ -164,3 +164,14 @@ def test_valid_spec_types_and_order(tmp_path, monkeypatch):
     assert spec.outputs == tmp_path / "outputs" / "toy"
     assert spec.downstream(["plus"]) == {"plus", "total"}
     assert spec.upstream(["plus"]) == {"plus", "source"}
+
+
+def test_resolved_yaml_holds_the_stage_and_its_ancestors_only(tmp_path):
+    import yaml
+    from toypipes import write
+
+    loaded = _spec.load(write(tmp_path))
+    record = yaml.safe_load(loaded.resolved_yaml("plus"))
+    assert (record["name"], record["seed"]) == ("toy", 7)
+    assert [s["id"] for s in record["stages"]] == ["source", "plus"]
+    assert record["stages"][1]["with"]["add"] == 1.0
