@@ -5,7 +5,7 @@ Usage:
     .venv/bin/python bench/grasps.py --device cuda --objects 64 --seeds 64
 
 Each (hand, energy) pair first runs a short warm-up (Warp compiles and loads its modules),
-then the full schedule (300 + 100 + 100 iterations by default) on `objects` spheres and
+then the full default schedule (500 + 100 + 100 iterations) on `objects` spheres and
 boxes with `seeds` seeds each, timed with a device synchronise. The BODex/DFC ratio is
 measured in the same run; BODex's own figure (49.8 grasps/s, Shadow, RTX 3090) is quoted,
 not measured, for scale.

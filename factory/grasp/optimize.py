@@ -140,9 +140,9 @@ class HandTopology:
 
 # Surface points kept per contact link (farthest-point subsampled). They are the link's only
 # hand-object penetration probes, so a convex object can poke into a flat pad between two of
-# them: with 32 (about 7 mm apart on a LEAP tip) the quickstart's grasps penetrated the
-# validator's CoACD pieces by 1.8 mm on average, with 128 by 0.6 mm.
-_MAX_SURFACE = 128
+# them: with 32 the quickstart's LEAP grasps penetrated the validator's CoACD pieces by
+# 1.8 mm on average (always at a fingertip), with 96 by 0.8 mm (128: 0.6 mm, 1.2x slower).
+_MAX_SURFACE = 96
 
 
 def _rotation(quat: np.ndarray) -> np.ndarray:
@@ -160,7 +160,7 @@ def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
     """Return (n, 3) points on a link's collision geoms, in the link frame, m.
 
     Meshes give their vertices, boxes their corners, edge midpoints and face centres,
-    spheres and capsules rings of points; at most 128, spread by farthest-point sampling
+    spheres and capsules rings of points; at most 96, spread by farthest-point sampling
     (each is a penetration probe every step). These are the
     candidates of the fine contact point (reference §6.1: the link's closest point to the
     object, held fixed in the link frame), so fine contacts lie on the real collision

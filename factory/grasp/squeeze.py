@@ -57,7 +57,7 @@ def _contact_force(
             + force_in[3 * contactid + 1, pid] * d
             + force_in[3 * contactid + 2, pid] * e
         )
-    # the whole QP force, as Dexonomy's rule: the six force sets' mean resists no wrench
+    # the whole QP force, as Dexonomy's rule (with mu = 0.1 the friction parts are small)
     force_out[graspid, contactid] = f / 6.0
 
 

@@ -36,8 +36,8 @@ class SynthesisOptions:
     Attributes:
         energy: force-closure energy of the coarse stage (`bodex`, `dfc` or `tdg`).
         squeeze: squeeze rule (`extrapolate`, BODex's, or `wrench`, the default: on the
-            quickstart objects it held 49% of grasps against 33% for `extrapolate`, whose
-            2 q_grasp - q_pregrasp pushes unevenly and ejects the object).
+            quickstart objects, same grasps, `wrench` held 55% and `extrapolate` 33%; its
+            2 q_grasp - q_pregrasp presses too hard and unevenly and ejects the object).
         n_seeds: grasps synthesised per object shard.
         mu: friction coefficient of the synthesis QP (BODex 0.1; the benchmark simulates 0.6).
         f_min: lower bound of each contact's normal force in the QP.
@@ -47,7 +47,9 @@ class SynthesisOptions:
         qp_interval: iterations between QP re-solves (forces held fixed in between).
         qp_max_iter: ADMM iteration cap per solve.
         qp_eps: ADMM absolute and relative residual tolerance.
-        n_coarse: coarse-stage iterations (sphere contacts, force-closure energy).
+        n_coarse: coarse-stage iterations (pad contacts, force-closure energy); BODex 300,
+            500 here: after 300 a third of the quickstart seeds still had a QP residual above
+            0.4, and those grasps rarely hold.
         n_pregrasp: fine-stage iterations ending at the pre-grasp.
         n_grasp: fine-stage iterations ending at the grasp.
         dist_coarse: coarse-stage target contact distance alpha, m.
@@ -92,7 +94,7 @@ class SynthesisOptions:
     qp_interval: int = 5
     qp_max_iter: int = 200
     qp_eps: float = 1e-3
-    n_coarse: int = 300
+    n_coarse: int = 500
     n_pregrasp: int = 100
     n_grasp: int = 100
     dist_coarse: float = 0.01

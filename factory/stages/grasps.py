@@ -25,7 +25,7 @@ class GraspParams(SynthesisOptions):
 
     Attributes:
         hand: shipped hand pack name (`leap`, `shadow`, `allegro`) or a pack YAML path.
-        (the rest): see `factory.grasp.types.SynthesisOptions`; defaults are BODex's.
+        (the rest): see `factory.grasp.types.SynthesisOptions` (BODex's defaults but where noted).
 
     """
 

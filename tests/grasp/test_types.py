@@ -3,12 +3,12 @@ import pytest
 from factory.grasp.types import Energy, SynthesisOptions
 
 
-def test_defaults_are_bodex():
+def test_defaults_are_bodex_but_a_longer_coarse_stage():
     o = SynthesisOptions()
-    assert (o.n_coarse, o.n_pregrasp, o.n_grasp) == (300, 100, 100)
+    assert (o.n_coarse, o.n_pregrasp, o.n_grasp) == (500, 100, 100)
     assert (o.dist_coarse, o.dist_pregrasp, o.dist_grasp) == (0.01, 0.01, 0.0)
     assert o.mu == 0.1 and o.k_lower == 0.2 and o.qp_interval == 5
-    assert o.energy == Energy.BODEX and o.n_iters == 500
+    assert o.energy == Energy.BODEX and o.n_iters == 700
 
 
 @pytest.mark.parametrize(
