@@ -92,7 +92,8 @@ def _bars(rows: list[dict[str, Any]], key: str, title: str) -> str:
         eps = [r["episode_success_rate"] or 0.0 for r in rows]
         ax.bar(x - 0.2, ssr, 0.4, label="grasp SSR")
         ax.bar(x + 0.2, eps, 0.4, label="episode success")
-        ax.set_xticks(x, labels, rotation=45 if len(rows) > 6 else 0, ha="right")
+        crowded = len(rows) > 3  # long object names overlap unless slanted
+        ax.set_xticks(x, labels, rotation=30 if crowded else 0, ha="right" if crowded else "center")
         ax.set_ylim(0, 1.05)
         ax.legend(fontsize=8)
     ax.set_title(title)
