@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from machine import describe
 
 GOLDEN = Path(__file__).parents[1] / "tests" / "artifacts" / "sim" / "leap_box_grasp.npz"
 
@@ -86,8 +86,8 @@ def main() -> None:
     reasons = [r for rs, _, _ in results for r in rs]
     sim_s = sum(s for _, _, s in results)
     counts = {r: reasons.count(r) for r in sorted(set(reasons))}
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, "
-          f"jobs {args.jobs}, retarget device {args.device}, MUJOCO_GL={os.environ['MUJOCO_GL']}")  # fmt: skip
+    print(f"machine: {describe(args.device)}; jobs {args.jobs}, retarget device {args.device}, "
+          f"MUJOCO_GL={os.environ['MUJOCO_GL']}")  # fmt: skip
     print(f"{len(reasons)} episodes in {wall:.1f} s: {len(reasons) / wall:.2f} episodes/s, "
           f"{sim_s / wall:.1f} x real time (incl. start-up and Warp load)")  # fmt: skip
     print(f"lift success {counts.get('none', 0)}/{len(reasons)}; outcomes {counts}")
