@@ -38,7 +38,7 @@ def _sequences(pack, hand, nseq: int, nframe: int, rng: np.random.Generator):
 
 
 def _tip_error(hand, q_solved: np.ndarray, q_true: np.ndarray) -> np.ndarray:
-    from factory.teleop.slsqp import forward_points
+    from factory.teleop.tree import forward_points
 
     a = forward_points(hand, q_solved.reshape(-1, hand.nq))[:, 1:]
     b = forward_points(hand, q_true.reshape(-1, hand.nq))[:, 1:]

@@ -12,7 +12,7 @@ import logging
 import numpy as np
 
 from factory.hands.types import KEYPOINT_FINGERS, HandModel, JointType
-from factory.teleop.slsqp import forward_tree
+from factory.teleop.tree import forward_tree
 from factory.teleop.types import RetargetHand, VectorKind, finger_keypoints
 
 logger = logging.getLogger(__name__)

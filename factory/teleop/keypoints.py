@@ -16,7 +16,7 @@ import numpy as np
 
 from factory.hands.types import NKEYPOINT
 from factory.teleop.hand import operator_frame
-from factory.teleop.slsqp import forward_tree
+from factory.teleop.tree import forward_tree
 from factory.teleop.types import RetargetHand, finger_keypoints
 
 logger = logging.getLogger(__name__)

@@ -24,8 +24,8 @@ from factory.teleop.keypoints import (
 )
 from factory.teleop.operator import OperatorParams, OperatorTrack, Phase, operator_track
 from factory.teleop.rollout import Recording, lift_outcome, rollout, tactile_patches
-from factory.teleop.slsqp import forward_tree
 from factory.teleop.tasks import grasp_type, instruction
+from factory.teleop.tree import forward_tree
 from factory.teleop.types import CAMERAS, DexPilotParams, RecordParams
 
 logger = logging.getLogger(__name__)

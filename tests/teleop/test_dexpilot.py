@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from factory.teleop.dexpilot import DexPilot
-from factory.teleop.slsqp import SlsqpRetargeter, forward_points
+from factory.teleop.slsqp import SlsqpRetargeter
+from factory.teleop.tree import forward_points
 from factory.teleop.types import DexPilotParams
 
 ROUND_TRIP_TOL = 0.005  # m, the bar

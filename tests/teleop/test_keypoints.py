@@ -1,7 +1,7 @@
 import numpy as np
 
 from factory.teleop.keypoints import HumanHandParams, human_points, humanize, robot_keypoints
-from factory.teleop.slsqp import forward_points
+from factory.teleop.tree import forward_points
 
 EXACT = HumanHandParams(size_std=0.0, bias_std=0.0, noise_std=0.0)
 

@@ -4,7 +4,7 @@ import pytest
 from factory.errors import InputError
 from factory.teleop.keypoints import HumanHandParams, humanize, robot_keypoints
 from factory.teleop.recording import load_recording, retarget_recordings, wrist_poses
-from factory.teleop.slsqp import forward_points
+from factory.teleop.tree import forward_points
 from factory.teleop.types import DexPilotParams
 
 EXACT = HumanHandParams(size_std=0.0, bias_std=0.0, noise_std=0.0, scale=1 / 1.6)
