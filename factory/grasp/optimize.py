@@ -46,7 +46,9 @@ wp.set_module_options({"enable_backward": False})
 
 logger = logging.getLogger(__name__)
 
-PROBE = 0.01  # smoothing spacing of the contact normals, m (BODex probes 0.01-0.02)
+# smoothing spacing of the contact normals, m (BODex probes 0.01-0.02; 4 mm keeps contacts off
+# the rounded normals of edges: quickstart SSR 62.5% -> 68.8%, contact-gate failures 7 -> 2)
+PROBE = 0.004
 
 
 @wp.kernel
@@ -138,11 +140,10 @@ class HandTopology:
     pen_radius: np.ndarray
 
 
-# Surface points kept per contact link (farthest-point subsampled). They are the link's only
-# hand-object penetration probes, so a convex object can poke into a flat pad between two of
-# them: with 32 the quickstart's LEAP grasps penetrated the validator's CoACD pieces by
-# 1.8 mm on average (always at a fingertip), with 96 by 0.8 mm (128: 0.6 mm, 1.2x slower).
-_MAX_SURFACE = 96
+# Probes kept per contact link, spread evenly over its collision surface. They are the
+# link's only hand-object penetration probes, so an object edge or corner can poke into a
+# flat pad between two of them by about half their spacing.
+_MAX_SURFACE = 192
 
 
 def _rotation(quat: np.ndarray) -> np.ndarray:
@@ -156,45 +157,55 @@ def _rotation(quat: np.ndarray) -> np.ndarray:
     )
 
 
-def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
-    """Return (n, 3) points on a link's collision geoms, in the link frame, m.
+def _collision_surface(model: HandModel, geom: int):
+    """Return a geom's collision surface as a trimesh in its body frame (None if unsupported).
 
-    Meshes give their vertices, boxes their corners, edge midpoints and face centres,
-    spheres and capsules rings of points; at most 96, spread by farthest-point sampling
-    (each is a penetration probe every step). These are the
-    candidates of the fine contact point (reference §6.1: the link's closest point to the
-    object, held fixed in the link frame), so fine contacts lie on the real collision
-    surface, not on the circumscribing spheres.
+    Mesh geoms give their convex hull: MuJoCo collides a mesh as its hull, and a low-poly
+    link mesh has no vertex inside its large flat faces.
     """
-    pts = []
-    ring = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
-    circle = np.stack([np.cos(ring), np.sin(ring), np.zeros(8)], axis=1)
-    for g in np.flatnonzero(model.geom_bodyid == bodyid):
-        kind, size = int(model.geom_type[g]), model.geom_size[g]
-        if model.geom_meshid[g] >= 0:
-            local = np.asarray(model.mesh_vert[model.geom_meshid[g]], np.float64)
-        elif kind == 6:  # box
-            grid = np.stack(np.meshgrid(*[[-1.0, 0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
-            local = grid[np.any(grid != 0.0, axis=1)] * size
-        elif kind in (2, 3):  # sphere, capsule: rings at the equator and +-45 deg, poles
-            r, half = size[0], (size[1] if kind == 3 else 0.0)
-            rings = [circle * r + [0, 0, z] for z in ((-half, 0.0, half) if half else (0.0,))]
-            for sgn in (-1.0, 1.0):
-                rings.append(circle * r * np.sqrt(0.5) + [0, 0, sgn * (half + r * np.sqrt(0.5))])
-                rings.append(np.array([[0.0, 0.0, sgn * (half + r)]]))
-            local = np.concatenate(rings)
-        else:
-            continue
-        pts.append(local @ _rotation(model.geom_quat[g]).T + model.geom_pos[g])
-    if not pts:
+    import trimesh
+
+    kind, size = int(model.geom_type[geom]), model.geom_size[geom]
+    if model.geom_meshid[geom] >= 0:
+        surface = trimesh.Trimesh(model.mesh_vert[model.geom_meshid[geom]]).convex_hull
+    elif kind == 6:  # box
+        surface = trimesh.creation.box(extents=2.0 * size)
+    elif kind == 2:  # sphere
+        surface = trimesh.creation.icosphere(subdivisions=2, radius=size[0])
+    elif kind == 3:  # capsule
+        surface = trimesh.creation.capsule(height=2.0 * size[1], radius=size[0])
+    else:
+        return None
+    transform = np.eye(4)
+    transform[:3, :3], transform[:3, 3] = _rotation(model.geom_quat[geom]), model.geom_pos[geom]
+    return surface.apply_transform(transform)
+
+
+def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
+    """Return (n, 3) points spread over a link's collision surface, in the link frame, m.
+
+    The surfaces' vertices and area-weighted samples (fixed seed), thinned to at most
+    `_MAX_SURFACE` by farthest-point sampling: each is a penetration probe every step, and
+    they are the candidates of the fine contact point (reference §6.1: the link's closest
+    point to the object, held fixed in the link frame), so fine contacts lie on the real
+    collision surface, not on the circumscribing spheres.
+    """
+    import trimesh
+
+    surfaces = [
+        mesh
+        for g in np.flatnonzero(model.geom_bodyid == bodyid)
+        if (mesh := _collision_surface(model, int(g))) is not None
+    ]
+    if not surfaces:
         return np.zeros((0, 3))
-    pts = np.concatenate(pts)
-    if len(pts) <= _MAX_SURFACE:
-        return pts
+    union = trimesh.util.concatenate(surfaces)
+    samples, _ = trimesh.sample.sample_surface(union, 16 * _MAX_SURFACE, seed=0)
+    pts = np.concatenate([union.vertices, samples])
     # farthest-point sampling from the point farthest from the centroid: deterministic
     chosen = [int(np.argmax(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))]
     gap = np.linalg.norm(pts - pts[chosen[0]], axis=1)
-    while len(chosen) < _MAX_SURFACE:
+    while len(chosen) < min(_MAX_SURFACE, len(pts)):
         chosen.append(int(np.argmax(gap)))
         gap = np.minimum(gap, np.linalg.norm(pts - pts[chosen[-1]], axis=1))
     return pts[chosen]
@@ -376,6 +387,7 @@ class GraspOptimizer:
         self.pen_points = wp.zeros((B, npen), dtype=wp.vec3, device=d, requires_grad=True)
         self._pen_grad = wp.zeros((B, npen), dtype=wp.vec3, device=d)
         self._pen_dist = wp.zeros((B, npen), dtype=float, device=d)
+        self._pen_ref = wp.zeros((B, npen), dtype=wp.vec3, device=d)
         self.qpos = wp.zeros((B, model.nq), dtype=float, device=d, requires_grad=True)
         self.xpos = wp.zeros((B, model.nbody), dtype=wp.vec3, device=d, requires_grad=True)
         self.xquat = wp.zeros((B, model.nbody), dtype=wp.quat, device=d, requires_grad=True)
@@ -442,8 +454,8 @@ class GraspOptimizer:
         o = self.options
         self.e_pen.zero_()
         self.e_spen.zero_()
-        self.pen_depth.fill_(-1.0)
-        self.spen_depth.fill_(-1.0)
+        self.pen_depth.zero_()
+        self.spen_depth.zero_()
         object_penetration(
             self._pen_radius,
             self._mesh,
@@ -453,6 +465,7 @@ class GraspOptimizer:
             o.pen_margin,
             o.w_pen,
             self._pen_dist,
+            self._pen_ref,
             self.e_pen,
             self.pen_depth,
             self._pen_grad,

@@ -6,12 +6,15 @@ signed distance; of a sphere pair: delta = r_a + r_b - ||s_a - s_b||. Both costs
 activation (reference §8.5): with x = delta + eta, phi = 0 for x <= 0, x^2 / (2 eta) for
 0 < x <= eta, x - eta / 2 beyond (eta = 0 gives the hinge max(delta, 0)).
 
-Spheres farther from the object's bounding box than r + eta are skipped (exact: the
-box distance bounds the object distance from below). The other queries are bounded
-(`contact.FAR`): a sphere whose last distance was more than r + eta + FAR outside only
-searches the surface within r + eta + FAR (one optimiser step moves no point by FAR, so
-a miss still means "outside and inactive"); the others search within
-|last distance| + FAR. Bounded BVH searches are most of the speed.
+Most probes are skipped without a query, exactly: the signed distance is 1-Lipschitz, so
+a probe whose distance was at least `last` when it stood at `ref` is at least
+`last - |x - ref|` away now, and while that exceeds r + eta it is inactive (on the
+quickstart LEAP grasps this skips most fingertip probes, which move ~1 mm per step).
+Spheres farther from the object's bounding box than r + eta are skipped too (the box
+distance bounds the object distance from below). The remaining queries are bounded
+(`contact.FAR`): a probe more than r + eta + FAR outside only searches the surface within
+r + eta + FAR (a miss still means "outside and inactive" and is recorded as that lower
+bound); the others search within |last| + |x - ref| + FAR first.
 """
 
 from __future__ import annotations
@@ -52,32 +55,39 @@ def _object_penetration(
     weight: float,
     # Out:
     last_dist_out: wp.array2d(dtype=float),
+    ref_pos_out: wp.array2d(dtype=wp.vec3),
     energy_out: wp.array(dtype=float),
     depth_out: wp.array(dtype=float),
     centre_grad_out: wp.array2d(dtype=wp.vec3),
 ):
     graspid, sphereid = wp.tid()
     x = centre_in[graspid, sphereid]
-    bound = sphere_radius[sphereid] + eta + FAR
+    active = sphere_radius[sphereid] + eta
+    last = last_dist_out[graspid, sphereid]
+    moved = wp.length(x - ref_pos_out[graspid, sphereid])
+    if last - moved > active:  # still inactive since its last query (Lipschitz bound)
+        return
+    ref_pos_out[graspid, sphereid] = x
+    bound = active + FAR
     # the distance to the object's bounding box bounds the distance to the object from below
     gap = wp.max(box_lower_in[graspid] - x, x - box_upper_in[graspid])
     outside = wp.vec3(wp.max(gap[0], 0.0), wp.max(gap[1], 0.0), wp.max(gap[2], 0.0))
     box_dist = wp.length(outside)
-    if box_dist > bound:
+    if box_dist > active:
         last_dist_out[graspid, sphereid] = box_dist
-        wp.atomic_max(depth_out, graspid, sphere_radius[sphereid] - box_dist)
         return
-    last = last_dist_out[graspid, sphereid]
     if last > bound:
         hit, d, p, g = surface_distance_within(mesh_in[graspid], x, bound)
     else:
-        d, p, g = surface_distance_near(mesh_in[graspid], x, wp.abs(last) + FAR)
+        d, p, g = surface_distance_near(mesh_in[graspid], x, wp.abs(last) + moved + FAR)
     last_dist_out[graspid, sphereid] = d
     delta = sphere_radius[sphereid] - d
     phi, dphi = activation(delta, eta)
-    wp.atomic_add(energy_out, graspid, phi)
-    wp.atomic_max(depth_out, graspid, delta)
-    centre_grad_out[graspid, sphereid] = centre_grad_out[graspid, sphereid] - (weight * dphi) * g
+    if phi > 0.0:
+        wp.atomic_add(energy_out, graspid, phi)
+        centre_grad_out[graspid, sphereid] = centre_grad_out[graspid, sphereid] - (weight * dphi) * g
+    if delta > 0.0:  # the only depths reported; atomics on every probe serialise on the GPU
+        wp.atomic_max(depth_out, graspid, delta)
 
 
 def object_penetration(
@@ -89,6 +99,7 @@ def object_penetration(
     eta: float,
     weight: float,
     last_dist: wp.array2d,
+    ref_pos: wp.array2d,
     energy: wp.array,
     depth: wp.array,
     centre_grad: wp.array2d,
@@ -103,10 +114,11 @@ def object_penetration(
         centres: (B, ns) vec3 world sphere centres, m.
         eta: activation distance, m.
         weight: weight of the gradient.
-        last_dist: (B, ns) in/out signed distance of each sphere centre at the last call
-            (a lower bound when far); fill with -1 to force unbounded queries.
+        last_dist: (B, ns) in/out signed distance of each sphere centre at its last query
+            (a lower bound when far); fill with -1 to force queries.
+        ref_pos: (B, ns) vec3 in/out where each centre stood at that query, m.
         energy: (B,) accumulated unweighted cost, m.
-        depth: (B,) running max of sphere depth (fill with a large negative first), m.
+        depth: (B,) running max of the positive sphere depths (zero it first), m.
         centre_grad: (B, ns) vec3 accumulated weighted gradient.
 
     """
@@ -114,7 +126,7 @@ def object_penetration(
         _object_penetration,
         dim=centres.shape,
         inputs=[sphere_radius, mesh_ids, box_lower, box_upper, centres, eta, weight],
-        outputs=[last_dist, energy, depth, centre_grad],
+        outputs=[last_dist, ref_pos, energy, depth, centre_grad],
         device=centres.device,
     )
 
@@ -145,7 +157,8 @@ def _self_penetration(
         u = delta_ab / wp.max(dist, 1.0e-9)
         wp.atomic_add(centre_grad_out, graspid, a, -(weight * dphi) * u)
         wp.atomic_add(centre_grad_out, graspid, b, (weight * dphi) * u)
-    wp.atomic_max(depth_out, graspid, delta)
+    if delta > 0.0:
+        wp.atomic_max(depth_out, graspid, delta)
 
 
 def self_penetration(
@@ -167,7 +180,7 @@ def self_penetration(
         eta: activation distance, m.
         weight: weight of the gradient.
         energy: (B,) accumulated unweighted cost, m.
-        depth: (B,) running max of pair depth, m.
+        depth: (B,) running max of the positive pair depths (zero it first), m.
         centre_grad: (B, ns) vec3 accumulated weighted gradient.
 
     """

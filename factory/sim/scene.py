@@ -188,8 +188,13 @@ def build_scene(
     joint_adr = [model.jnt_qposadr[model.joint(HAND_PREFIX + j).id] for j in hand.joint_names]
     hand_qposadr = np.concatenate([np.arange(root_adr, root_adr + 7), joint_adr]).astype(int)
 
+    # actuator moments need kinematics and transmission only: a full mj_forward here would
+    # collide the hand and object (both at the origin) and overflow the constraint arena
     data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_tendon(model, data)
+    mujoco.mj_transmission(model, data)
     moment = np.zeros((model.nu, model.nv))
     mujoco.mju_sparse2dense(
         moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind

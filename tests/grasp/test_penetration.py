@@ -22,6 +22,7 @@ def _object(mesh, centres, radius, eta):
         eta,
         1.0,
         last,
+        wp.zeros((B, ns), dtype=wp.vec3),
         e,
         depth,
         grad,
