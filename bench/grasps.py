@@ -92,6 +92,12 @@ def main() -> None:
     parser.add_argument(
         "--iters-scale", type=float, default=1.0, help="scale of the default schedule"
     )
+    parser.add_argument(
+        "--oversample",
+        type=int,
+        default=1,
+        help="seeds optimised per kept grasp (grasps/s counts kept)",
+    )
     args = parser.parse_args()
     wp.config.quiet = True
     wp.init()
@@ -99,10 +105,10 @@ def main() -> None:
     hands = args.hands or [h for h in ("leap", "shadow", "allegro") if h in shipped]
     print(f"machine: {describe(args.device)}")
     print(
-        f"warp {wp.__version__}; batch {args.objects} objects x {args.seeds} seeds; "
-        f"jobs {args.jobs}"
+        f"warp {wp.__version__}; batch {args.objects} objects x {args.seeds} seeds "
+        f"(oversample {args.oversample}); jobs {args.jobs}"
     )
-    base = SynthesisOptions(n_seeds=args.seeds)
+    base = SynthesisOptions(n_seeds=args.seeds, oversample=args.oversample)
     s = args.iters_scale
     schedule = {
         name: round(getattr(base, name) * s) for name in ("n_coarse", "n_pregrasp", "n_grasp")

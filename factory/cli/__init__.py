@@ -101,12 +101,19 @@ def _default_gl_backend() -> None:
     """Pick MuJoCo's offscreen GL backend before anything imports mujoco.
 
     MuJoCo reads `MUJOCO_GL` once, at import; without a display its default (GLFW) cannot
-    render. EGL needs a GPU driver; OSMesa (Debian's libosmesa6, installed by setup.sh)
-    renders on any CPU. Spawned workers inherit the choice through the environment.
+    render. EGL needs a GPU driver and libEGL; OSMesa (Debian's libosmesa6, installed by
+    setup.sh) renders on any CPU. A backend whose library is missing makes `import mujoco`
+    itself fail, so neither is chosen without its library (then only rendering fails).
+    Spawned workers inherit the choice through the environment.
     """
     if "MUJOCO_GL" in os.environ or os.environ.get("DISPLAY"):
         return
-    os.environ["MUJOCO_GL"] = "egl" if os.path.exists("/dev/nvidia0") else "osmesa"
+    from ctypes.util import find_library
+
+    if os.path.exists("/dev/nvidia0") and find_library("EGL"):
+        os.environ["MUJOCO_GL"] = "egl"
+    elif find_library("OSMesa"):
+        os.environ["MUJOCO_GL"] = "osmesa"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -85,7 +85,9 @@ def _object_penetration(
     phi, dphi = activation(delta, eta)
     if phi > 0.0:
         wp.atomic_add(energy_out, graspid, phi)
-        centre_grad_out[graspid, sphereid] = centre_grad_out[graspid, sphereid] - (weight * dphi) * g
+        centre_grad_out[graspid, sphereid] = (
+            centre_grad_out[graspid, sphereid] - (weight * dphi) * g
+        )
     if delta > 0.0:  # the only depths reported; atomics on every probe serialise on the GPU
         wp.atomic_max(depth_out, graspid, delta)
 

@@ -1,13 +1,15 @@
 """Grasp synthesis for many objects of one hand in one batch: seeds, optimiser, results.
 
 `synthesize` is the package's top-level function: it uploads the object surfaces as
-`wp.Mesh`, draws `n_seeds` seeds per object from each object's own generator, optimises
-all objects' seeds together (B = nobject x n_seeds, one launch per energy term per
-iteration) and splits the result back per object.
+`wp.Mesh`, draws `n_seeds x oversample` seeds per object from each object's own
+generator, optimises all objects' seeds together (B = nobject x seeds, one launch per
+energy term per iteration), splits the result back per object and keeps each object's
+`n_seeds` grasps of lowest final QP residual.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Sequence
 
@@ -74,7 +76,7 @@ def synthesize(
     if len(objects) != len(rngs):
         raise ValueError(f"got {len(objects)} objects and {len(rngs)} generators (expected equal)")
     model = pack.model
-    n = options.n_seeds
+    n = options.n_seeds * options.oversample  # seeds optimised per object
     pressure = [(p.fingers, p.lower) for p in pack.spec.qp_pressure]
     opt = GraspOptimizer(model, pressure, options, n * len(objects), device)
     palm = palm_in_root(model, opt.kin)
@@ -87,7 +89,11 @@ def synthesize(
     ]
     seeds = [
         seed_poses(
-            trimesh.Trimesh(o.vertices, o.faces, process=False), palm, model.init_qpos, options, rng
+            trimesh.Trimesh(o.vertices, o.faces, process=False),
+            palm,
+            model.init_qpos,
+            dataclasses.replace(options, n_seeds=n),
+            rng,
         )
         for o, rng in zip(objects, rngs, strict=True)
     ]
@@ -103,17 +109,25 @@ def synthesize(
     result = opt.run(np.concatenate(seeds), batch)
     out = []
     for k in range(len(objects)):
-        s = slice(k * n, (k + 1) * n)
+        qp = result.energy["qp"][k * n : (k + 1) * n]
+        keep = k * n + _best(qp, options.n_seeds)
         out.append(
             GraspResult(
-                pregrasp=result.pregrasp[s],
-                grasp=result.grasp[s],
-                squeeze=result.squeeze[s],
-                energy={name: e[s] for name, e in result.energy.items()},
-                contact_pos=result.contact_pos[s],
-                contact_normal=result.contact_normal[s],
-                qp_force=result.qp_force[s],
-                seed_index=np.arange(n, dtype=np.int64),
+                pregrasp=result.pregrasp[keep],
+                grasp=result.grasp[keep],
+                squeeze=result.squeeze[keep],
+                energy={name: e[keep] for name, e in result.energy.items()},
+                contact_pos=result.contact_pos[keep],
+                contact_normal=result.contact_normal[keep],
+                qp_force=result.qp_force[keep],
+                seed_index=keep - k * n,
             )
         )
     return out
+
+
+def _best(qp: np.ndarray, n: int) -> np.ndarray:
+    """Return the seed indices of the n lowest QP residuals, in seed order (all if n fit)."""
+    if len(qp) <= n:
+        return np.arange(len(qp), dtype=np.int64)
+    return np.sort(np.argsort(qp, kind="stable")[:n]).astype(np.int64)

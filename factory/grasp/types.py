@@ -39,6 +39,11 @@ class SynthesisOptions:
             quickstart objects, same grasps, `wrench` held 55% and `extrapolate` 33%; its
             2 q_grasp - q_pregrasp presses too hard and unevenly and ejects the object).
         n_seeds: grasps synthesised per object shard.
+        oversample: seeds optimised per kept grasp: `n_seeds x oversample` seeds per object
+            are optimised and the `n_seeds` with the lowest final QP residual are kept
+            (1 keeps every seed, as BODex). Measured on the quickstart objects, 32 seeds
+            each: keeping the better half by QP residual validated 75% against 56% for all
+            of them, at twice the optimiser work per kept grasp.
         mu: friction coefficient of the synthesis QP (BODex 0.1; the benchmark simulates 0.6).
         f_min: lower bound of each contact's normal force in the QP.
         f_max: upper bound of each contact's normal force in the QP.
@@ -86,6 +91,7 @@ class SynthesisOptions:
     energy: Literal["bodex", "dfc", "tdg"] = "bodex"
     squeeze: Literal["extrapolate", "wrench"] = "wrench"
     n_seeds: int = 20
+    oversample: int = 1
     mu: float = 0.1
     f_min: float = 0.01
     f_max: float = 1.0
@@ -127,7 +133,14 @@ class SynthesisOptions:
             if value not in {str(k) for k in kind}:
                 choices = ", ".join(str(k) for k in kind)
                 raise ValueError(f"got {value!r} (expected {name} one of {choices})")
-        for name in ("n_seeds", "qp_interval", "qp_max_iter", "fine_interval", "decay_every"):
+        for name in (
+            "n_seeds",
+            "oversample",
+            "qp_interval",
+            "qp_max_iter",
+            "fine_interval",
+            "decay_every",
+        ):
             if not getattr(self, name) >= 1:
                 raise ValueError(f"got {getattr(self, name)!r} (expected {name} >= 1)")
         for name in ("n_coarse", "n_pregrasp", "n_grasp"):

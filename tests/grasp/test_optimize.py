@@ -75,6 +75,24 @@ def test_synthesis_is_deterministic(leap):
     np.testing.assert_array_equal(a.qp_force, b.qp_force)
 
 
+def test_oversampling_keeps_the_seeds_of_lowest_qp_residual(leap):
+    opts = dataclasses.replace(SHORT, n_seeds=6, n_coarse=8, n_pregrasp=3, n_grasp=3)
+    objs = [_object(sphere(0.04)), _object(box(BOX))]
+    every = synthesize(leap, objs, opts, [np.random.default_rng(k) for k in (4, 5)], "cpu")
+    kept = synthesize(
+        leap,
+        objs,
+        dataclasses.replace(opts, n_seeds=3, oversample=2),
+        [np.random.default_rng(k) for k in (4, 5)],
+        "cpu",
+    )
+    for all_seeds, best in zip(every, kept, strict=True):
+        expected = np.sort(np.argsort(all_seeds.energy["qp"], kind="stable")[:3])
+        np.testing.assert_array_equal(best.seed_index, expected)
+        np.testing.assert_array_equal(best.grasp, all_seeds.grasp[expected])
+        assert best.energy["qp"].max() <= np.delete(all_seeds.energy["qp"], expected).min()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("shape", ["sphere", "box"])
 @pytest.mark.parametrize("energy", ["bodex", "dfc"])
