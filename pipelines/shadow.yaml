@@ -15,7 +15,7 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    with: {hand: shadow, n_seeds: 64}
+    with: {hand: shadow, n_seeds: 64, oversample: 2}  # optimise 128 seeds, keep the 64 best
     resources: {gpus: 1}
   - id: validate
     uses: validate
