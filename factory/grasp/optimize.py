@@ -505,6 +505,20 @@ class GraspOptimizer:
             )
             coarse_energy(self.dist, self._dgrad, alpha, o.w_dist, self.e_dist, self._contact_grad)
         else:
+            if o.w_fine_fc > 0.0:  # force closure of the fine contacts (not in BODex)
+                if it % o.qp_interval == 0:
+                    self.fc.solve(self.contacts, self.dist, self.normal, self._centre, self._length)
+                self.fc.evaluate(
+                    self.contacts,
+                    self.dist,
+                    self._dgrad,
+                    self.normal,
+                    self._normal_jac,
+                    self._centre,
+                    self._length,
+                    o.w_fine_fc,
+                    self._contact_grad,
+                )
             fine_energy(
                 self.contacts,
                 self.dist,

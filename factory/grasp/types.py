@@ -67,6 +67,11 @@ class SynthesisOptions:
         w_regu: weight of the fine stage's signed-distance term (BODex 10 with GJK on link
             meshes; 3000 here, where the fine contact is the nearest of the link's sampled
             surface points: below it fewer fingertips reach the surface).
+        w_fine_fc: weight of the force-closure energy in the fine stages, at the fine
+            contacts (0, BODex: the fine stages only pull to the coarse targets). Experimental:
+            10 with `w_regu` 30000 and `oversample: 2` raised SSR from 85.4% to 86.5% on the
+            quickstart objects and from 34.4% to 43.2% on a hard set, but left more
+            penetration (1.11 mm on the hard set) and fails the sphere/box contact tests.
         w_pen: weight of hand-object penetration.
         w_spen: weight of self-penetration.
         pen_margin: hand-object activation distance of the penetration energy, m (cuRobo's
@@ -110,6 +115,7 @@ class SynthesisOptions:
     w_energy: float = 100.0
     w_dist: float = 100.0
     w_regu: float = 3000.0
+    w_fine_fc: float = 0.0
     w_pen: float = 100.0
     w_spen: float = 100.0
     pen_margin: float = 0.0005

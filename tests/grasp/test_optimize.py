@@ -93,6 +93,15 @@ def test_oversampling_keeps_the_seeds_of_lowest_qp_residual(leap):
         assert best.energy["qp"].max() <= np.delete(all_seeds.energy["qp"], expected).min()
 
 
+def test_fine_stage_force_closure_lowers_the_qp_residual(leap):
+    opts = dataclasses.replace(SHORT, n_seeds=8, n_coarse=20, n_pregrasp=30, n_grasp=30)
+    obj = [_object(box(BOX))]
+    plain = synthesize(leap, obj, opts, [np.random.default_rng(3)], "cpu")[0]
+    fine = dataclasses.replace(opts, w_fine_fc=10.0, w_regu=30000.0)
+    kept = synthesize(leap, obj, fine, [np.random.default_rng(3)], "cpu")[0]
+    assert np.mean(kept.energy["qp"]) < np.mean(plain.energy["qp"])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("shape", ["sphere", "box"])
 @pytest.mark.parametrize("energy", ["bodex", "dfc"])
