@@ -490,35 +490,11 @@ class GraspOptimizer:
         self.e_dist.zero_()
         self.e_regu.zero_()
         if stage == 0:
-            if it % o.qp_interval == 0:
-                self.fc.solve(self.contacts, self.dist, self.normal, self._centre, self._length)
-            self.fc.evaluate(
-                self.contacts,
-                self.dist,
-                self._dgrad,
-                self.normal,
-                self._normal_jac,
-                self._centre,
-                self._length,
-                o.w_energy,
-                self._contact_grad,
-            )
+            self._force_closure(o.w_energy, solve=it % o.qp_interval == 0)
             coarse_energy(self.dist, self._dgrad, alpha, o.w_dist, self.e_dist, self._contact_grad)
         else:
             if o.w_fine_fc > 0.0:  # force closure of the fine contacts (not in BODex)
-                if it % o.qp_interval == 0:
-                    self.fc.solve(self.contacts, self.dist, self.normal, self._centre, self._length)
-                self.fc.evaluate(
-                    self.contacts,
-                    self.dist,
-                    self._dgrad,
-                    self.normal,
-                    self._normal_jac,
-                    self._centre,
-                    self._length,
-                    o.w_fine_fc,
-                    self._contact_grad,
-                )
+                self._force_closure(o.w_fine_fc, solve=it % o.qp_interval == 0)
             fine_energy(
                 self.contacts,
                 self.dist,
@@ -558,6 +534,22 @@ class GraspOptimizer:
         )
         tape.zero()
         tape.reset()
+
+    def _force_closure(self, weight: float, solve: bool) -> None:
+        """Re-solve the QPs if asked; add weight x the energy's gradient to the contacts'."""
+        if solve:
+            self.fc.solve(self.contacts, self.dist, self.normal, self._centre, self._length)
+        self.fc.evaluate(
+            self.contacts,
+            self.dist,
+            self._dgrad,
+            self.normal,
+            self._normal_jac,
+            self._centre,
+            self._length,
+            weight,
+            self._contact_grad,
+        )
 
     def _refresh_fine(self) -> None:
         fine_points(
@@ -655,20 +647,8 @@ class GraspOptimizer:
             self._target_wrench,
             self._qp_value,
         )
-        if o.energy == Energy.TDG:
-            fc.solve(self.contacts, self.dist, self.normal, self._centre, self._length)
         self._contact_grad.zero_()
-        fc.evaluate(
-            self.contacts,
-            self.dist,
-            self._dgrad,
-            self.normal,
-            self._normal_jac,
-            self._centre,
-            self._length,
-            1.0,
-            self._contact_grad,
-        )
+        self._force_closure(1.0, solve=o.energy == Energy.TDG)
         if o.squeeze == Squeeze.EXTRAPOLATE:
             squeeze = squeeze_extrapolate(self.pregrasp, self.qpos)
         else:
