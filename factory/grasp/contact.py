@@ -66,14 +66,8 @@ def surface_distance_near(mesh: wp.uint64, x: wp.vec3, max_dist: float):
 @wp.func
 def surface_distance(mesh: wp.uint64, x: wp.vec3):
     """Return (signed distance, closest point, distance gradient) of x to a closed mesh."""
-    q = wp.mesh_query_point_sign_normal(mesh, x, _MAX_DIST)
-    p = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
-    delta = x - p
-    dist = wp.length(delta)
-    grad = wp.mesh_eval_face_normal(mesh, q.face)
-    if dist > 1.0e-7:
-        grad = delta / dist * q.sign
-    return dist * q.sign, p, grad
+    hit, d, p, g = surface_distance_within(mesh, x, _MAX_DIST)
+    return d, p, g
 
 
 @wp.kernel

@@ -21,7 +21,7 @@ episodes not written: grasp id and fail reason), `attempted`, `succeeded` and
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Literal
 
 import numpy as np
@@ -130,16 +130,7 @@ class TrajectoriesParams:
         """Return the operator motion model these params describe."""
         from factory.teleop.operator import OperatorParams
 
-        return OperatorParams(
-            control_hz=self.control_hz,
-            distance=self.distance,
-            cone_deg=self.cone_deg,
-            speed=self.speed,
-            tremor=self.tremor,
-            overshoot_prob=self.overshoot_prob,
-            lift_height=self.lift_height,
-            hold_s=self.hold_s,
-        )
+        return _same_named(OperatorParams, self)
 
     def physics(self):
         """Return the rollout's physics preset (`factory.sim.Protocol`)."""
@@ -151,13 +142,7 @@ class TrajectoriesParams:
         """Return the DexPilot constants these params describe."""
         from factory.teleop.types import DexPilotParams
 
-        return DexPilotParams(
-            lpf_alpha=self.lpf_alpha,
-            gamma=self.gamma,
-            delta=self.delta,
-            project_dist=self.project_dist,
-            escape_dist=self.escape_dist,
-        )
+        return _same_named(DexPilotParams, self)
 
     def human(self):
         """Return the synthetic tracked-hand model these params describe."""
@@ -169,12 +154,13 @@ class TrajectoriesParams:
         """Return what the rollout records."""
         from factory.teleop.types import RecordParams
 
-        return RecordParams(
-            cameras=self.cameras,
-            image_size=self.image_size,
-            depth=self.depth,
-            tactile_grid=self.tactile_grid,
-        )
+        return _same_named(RecordParams, self)
+
+
+def _same_named(cls, params):
+    """Build the dataclass `cls` from the params' fields of the same name (the rest default)."""
+    names = [f.name for f in fields(cls)]
+    return cls(**{n: getattr(params, n) for n in names if hasattr(params, n)})
 
 
 @register("trajectories")

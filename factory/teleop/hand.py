@@ -12,7 +12,7 @@ import logging
 import numpy as np
 
 from factory.hands.types import KEYPOINT_FINGERS, HandModel, JointType
-from factory.teleop.tree import forward_tree
+from factory.teleop.tree import forward_tree, model_tree
 from factory.teleop.types import RetargetHand, VectorKind, finger_keypoints
 
 logger = logging.getLogger(__name__)
@@ -94,8 +94,8 @@ def retarget_hand(model: HandModel, name: str = "hand") -> RetargetHand:
             f"keypoints {missing} missing (expected the wrist, the thumb tip and bases 5, 9, 13)"
         )
     point_kp = [0] + [k for _, k in tips]
-    body_jnt = np.where(model.body_jntnum > 0, model.body_jntadr, -1).astype(np.int32)
-    parent = np.asarray(model.body_parentid, dtype=np.int32)
+    tree = model_tree(model)
+    body_jnt, parent = tree["body_jnt"], tree["body_parent"]
     point_body = np.asarray(model.keypoint_bodyid[point_kp], dtype=np.int32)
     point_jnt = np.zeros((len(point_kp), model.njnt), dtype=np.int32)
     for p, b in enumerate(point_body):
@@ -105,18 +105,6 @@ def retarget_hand(model: HandModel, name: str = "hand") -> RetargetHand:
             b = parent[b]
     fingers = tuple(f for f, _ in tips)
     origin, task, kind = task_vectors(fingers)
-    body_quat = np.array(model.body_quat, dtype=np.float64)
-    body_quat[0] = (1.0, 0.0, 0.0, 0.0)
-    body_pos = np.array(model.body_pos, dtype=np.float64)
-    body_pos[0] = 0.0
-    tree = dict(
-        body_parent=parent,
-        body_pos=body_pos,
-        body_quat=body_quat,
-        body_jnt=body_jnt,
-        jnt_axis=np.asarray(model.jnt_axis, dtype=np.float64),
-        jnt_pos=np.asarray(model.jnt_pos, dtype=np.float64),
-    )
     keypoints = forward_tree(
         **tree,
         point_body=np.asarray(model.keypoint_bodyid, dtype=np.int32),

@@ -16,7 +16,7 @@ import numpy as np
 
 from factory.hands.types import NKEYPOINT
 from factory.teleop.hand import operator_frame
-from factory.teleop.tree import forward_tree
+from factory.teleop.tree import forward_tree, model_tree
 from factory.teleop.types import RetargetHand, finger_keypoints
 
 logger = logging.getLogger(__name__)
@@ -52,20 +52,11 @@ def robot_keypoints(model, q: np.ndarray) -> np.ndarray:
 
     """
     lead = q.shape[:-1]
-    body_quat = np.array(model.body_quat, dtype=np.float64)
-    body_quat[0] = (1.0, 0.0, 0.0, 0.0)
-    body_pos = np.array(model.body_pos, dtype=np.float64)
-    body_pos[0] = 0.0
     points = forward_tree(
-        np.asarray(model.body_parentid),
-        body_pos,
-        body_quat,
-        np.where(model.body_jntnum > 0, model.body_jntadr, -1),
-        np.asarray(model.jnt_axis, dtype=np.float64),
-        np.asarray(model.jnt_pos, dtype=np.float64),
-        np.asarray(model.keypoint_bodyid),
-        np.asarray(model.keypoint_pos, dtype=np.float64),
-        q.reshape(-1, q.shape[-1]),
+        **model_tree(model),
+        point_body=np.asarray(model.keypoint_bodyid),
+        point_offset=np.asarray(model.keypoint_pos, dtype=np.float64),
+        q=q.reshape(-1, q.shape[-1]),
     )
     points[:, ~np.asarray(model.keypoint_valid, dtype=bool)] = np.nan
     return points.reshape(*lead, NKEYPOINT, 3)

@@ -25,7 +25,7 @@ from factory.teleop.keypoints import (
 from factory.teleop.operator import OperatorParams, OperatorTrack, Phase, operator_track
 from factory.teleop.rollout import Recording, lift_outcome, rollout, tactile_patches
 from factory.teleop.tasks import grasp_type, instruction
-from factory.teleop.tree import forward_tree
+from factory.teleop.tree import forward_tree, model_tree
 from factory.teleop.types import CAMERAS, DexPilotParams, RecordParams
 
 logger = logging.getLogger(__name__)
@@ -57,21 +57,12 @@ class Episode:
 
 def palm_approach(model, qpos: np.ndarray) -> np.ndarray:
     """Return the palm's approach direction (3,) in the world for a hand pose (7 + njnt,)."""
-    body_quat = np.array(model.body_quat, dtype=np.float64)
-    body_quat[0] = qpos[3:7]
-    body_pos = np.array(model.body_pos, dtype=np.float64)
-    body_pos[0] = 0.0
     palm = np.asarray(model.palm_pos, dtype=np.float64)
     points = forward_tree(
-        np.asarray(model.body_parentid),
-        body_pos,
-        body_quat,
-        np.where(model.body_jntnum > 0, model.body_jntadr, -1),
-        np.asarray(model.jnt_axis, dtype=np.float64),
-        np.asarray(model.jnt_pos, dtype=np.float64),
-        np.array([model.palm_bodyid, model.palm_bodyid]),
-        np.stack([palm, palm + np.asarray(model.palm_approach)]),
-        qpos[None, 7:],
+        **model_tree(model, root_quat=qpos[3:7]),
+        point_body=np.array([model.palm_bodyid, model.palm_bodyid]),
+        point_offset=np.stack([palm, palm + np.asarray(model.palm_approach)]),
+        q=qpos[None, 7:],
     )[0]
     direction = points[1] - points[0]
     return direction / np.linalg.norm(direction)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from factory.geometry.rotations import quat_to_mat
+from factory.hands.types import HandModel
 from factory.teleop.types import RetargetHand
 
 
@@ -80,6 +81,25 @@ def forward_tree(
     lever = points[:, :, None, :] - anchor_w[:, None, :, :]  # (B, npoint, nq, 3)
     jac = np.cross(axis_w[:, None], lever) * point_jnt[None, :, :, None]
     return points, np.moveaxis(jac, 2, 3)
+
+
+def model_tree(model: HandModel, root_quat=(1.0, 0.0, 0.0, 0.0)) -> dict[str, np.ndarray]:
+    """Return `forward_tree`'s body and joint arrays of a hand model (one hinge per body).
+
+    The root body sits at the origin with orientation `root_quat` (wxyz).
+    """
+    body_quat = np.array(model.body_quat, dtype=np.float64)
+    body_quat[0] = root_quat
+    body_pos = np.array(model.body_pos, dtype=np.float64)
+    body_pos[0] = 0.0
+    return dict(
+        body_parent=np.asarray(model.body_parentid, dtype=np.int32),
+        body_pos=body_pos,
+        body_quat=body_quat,
+        body_jnt=np.where(model.body_jntnum > 0, model.body_jntadr, -1).astype(np.int32),
+        jnt_axis=np.asarray(model.jnt_axis, dtype=np.float64),
+        jnt_pos=np.asarray(model.jnt_pos, dtype=np.float64),
+    )
 
 
 def forward_points(hand: RetargetHand, q: np.ndarray, jacobian: bool = False):

@@ -9,9 +9,9 @@ from factory.grasp.energy import ForceClosure
 from factory.grasp.qp import BatchedQP
 from factory.grasp.synthesize import synthesize
 from factory.grasp.types import GraspObject, SynthesisOptions
-from factory.grasp.wrench import build_layout, grasp_matrix
+from factory.grasp.wrench import build_layout
 
-from .conftest import random_contacts
+from .conftest import grasp_matrices, random_contacts
 from .meshes import sphere, warp_mesh
 
 pytestmark = pytest.mark.skipif(not wp.is_cuda_available(), reason="no CUDA device")
@@ -22,14 +22,7 @@ TOL = 1e-4
 
 def _qp(device, pos, normal):
     B, m = pos.shape[:2]
-    G = wp.zeros((B, 6, 3 * m), dtype=float, device=device)
-    grasp_matrix(
-        wp.array(pos, dtype=wp.vec3, device=device),
-        wp.array(normal, dtype=wp.vec3, device=device),
-        wp.zeros(B, dtype=wp.vec3, device=device),
-        wp.ones(B, dtype=float, device=device),
-        G,
-    )
+    G = grasp_matrices(pos, normal, device)
     qp = BatchedQP(build_layout(m, 0.1, LEAP_PRESSURE), B, device)
     qp.solve(G, eps=1e-6, max_iter=5000)
     return qp.x.numpy(), qp.value.numpy()

@@ -1,28 +1,14 @@
 import numpy as np
 import qpsolvers
 import scipy.sparse as sp
-import warp as wp
 
 from factory.grasp.qp import BatchedQP
-from factory.grasp.wrench import build_layout, grasp_matrix, target_wrenches
+from factory.grasp.wrench import build_layout, target_wrenches
 
-from .conftest import random_contacts
+from .conftest import grasp_matrices, random_contacts
 
 TOL = 1e-4
 LEAP_PRESSURE = [([0, 1, 2, 3], 1.0), ([0, 1], 0.4), ([3], 0.5)]
-
-
-def _grasp_matrices(pos, normal, device="cpu"):
-    B, m, _ = pos.shape
-    G = wp.full((B, 6, 3 * m), np.nan, dtype=float, device=device)
-    grasp_matrix(
-        wp.array(pos, dtype=wp.vec3, device=device),
-        wp.array(normal, dtype=wp.vec3, device=device),
-        wp.zeros(B, dtype=wp.vec3, device=device),
-        wp.ones(B, dtype=float, device=device),
-        G,
-    )
-    return G
 
 
 def _clarabel(layout, G, t):
@@ -51,7 +37,7 @@ def test_batched_qp_matches_clarabel():
     B, m = 8, 4
     pos, normal = random_contacts(rng, B, m)
     layout = build_layout(m, 0.1, LEAP_PRESSURE)
-    G = _grasp_matrices(pos, normal)
+    G = grasp_matrices(pos, normal)
     qp = BatchedQP(layout, B, "cpu")
     qp.solve(G, eps=1e-7, max_iter=20000)
     x = qp.x.numpy()
@@ -73,7 +59,7 @@ def test_warm_start_converges_in_fewer_iterations():
     rng = np.random.default_rng(2)
     pos, normal = random_contacts(rng, 4, 4)
     layout = build_layout(4, 0.1, LEAP_PRESSURE)
-    G = _grasp_matrices(pos, normal)
+    G = grasp_matrices(pos, normal)
     qp = BatchedQP(layout, 4, "cpu")
     qp.solve(G, eps=1e-4, max_iter=2000)
     cold = qp.iters.numpy().copy()

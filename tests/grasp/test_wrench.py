@@ -1,9 +1,8 @@
 import numpy as np
-import warp as wp
 
-from factory.grasp.wrench import build_layout, grasp_matrix, target_wrenches
+from factory.grasp.wrench import build_layout, target_wrenches
 
-from .conftest import random_contacts
+from .conftest import grasp_matrices, random_contacts
 
 LEAP_PRESSURE = [([0, 1, 2, 3], 1.0), ([0, 1], 0.4), ([3], 0.5)]
 
@@ -33,7 +32,7 @@ def test_target_wrenches_are_six_unit_pure_forces():
 def test_grasp_matrix_maps_forces_to_wrenches():
     rng = np.random.default_rng(0)
     pos, normal = random_contacts(rng, 3, 4)
-    G = _grasp_matrices(pos, normal).numpy()
+    G = grasp_matrices(pos, normal).numpy()
     f = rng.normal(size=(3, 12))
     w = np.einsum("brc,bc->br", G, f)
     # force part: the columns of each contact are an orthonormal frame with the normal first
@@ -45,16 +44,3 @@ def test_grasp_matrix_maps_forces_to_wrenches():
         F = (G[b, :3].reshape(3, 4, 3) * f[b].reshape(4, 3)[None]).sum(-1).T  # (m, 3)
         np.testing.assert_allclose(w[b, :3], F.sum(0), atol=1e-5)
         np.testing.assert_allclose(w[b, 3:], np.cross(pos[b], F).sum(0), atol=1e-5)
-
-
-def _grasp_matrices(pos, normal, device="cpu"):
-    B, m, _ = pos.shape
-    G = wp.full((B, 6, 3 * m), np.nan, dtype=float, device=device)
-    grasp_matrix(
-        wp.array(pos, dtype=wp.vec3, device=device),
-        wp.array(normal, dtype=wp.vec3, device=device),
-        wp.zeros(B, dtype=wp.vec3, device=device),
-        wp.ones(B, dtype=float, device=device),
-        G,
-    )
-    return G
