@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from factory.geometry.rotations import quat_to_mat
 from factory.grasp.bodex import qp_energy
 from factory.grasp.contact import coarse_energy, fine_energy, fine_points, probe
 from factory.grasp.energy import ForceClosure
@@ -146,17 +147,6 @@ class HandTopology:
 _MAX_SURFACE = 192
 
 
-def _rotation(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
 def _collision_surface(model: HandModel, geom: int):
     """Return a geom's collision surface as a trimesh in its body frame (None if unsupported).
 
@@ -177,7 +167,7 @@ def _collision_surface(model: HandModel, geom: int):
     else:
         return None
     transform = np.eye(4)
-    transform[:3, :3], transform[:3, 3] = _rotation(model.geom_quat[geom]), model.geom_pos[geom]
+    transform[:3, :3], transform[:3, 3] = quat_to_mat(model.geom_quat[geom]), model.geom_pos[geom]
     return surface.apply_transform(transform)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import trimesh
 import warp as wp
 
+from factory.geometry.rotations import quat_to_mat
 from factory.grasp.optimize import GraspOptimizer
 from factory.grasp.seed import seed_poses
 from factory.grasp.types import GraspObject, GraspResult, ObjectBatch, SynthesisOptions
@@ -36,14 +37,7 @@ def palm_in_root(model: HandModel, kin: HandKinematics) -> np.ndarray:
     """
     xpos, xquat = kin.forward_numpy(model.init_qpos)
     body = model.palm_bodyid
-    w, x, y, z = xquat[body]
-    R_body = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    R_body = quat_to_mat(xquat[body])
     approach = model.palm_approach / np.linalg.norm(model.palm_approach)
     thumb = model.palm_thumb - (model.palm_thumb @ approach) * approach
     thumb /= np.linalg.norm(thumb)
