@@ -98,6 +98,7 @@ def main() -> None:
         default=1,
         help="seeds optimised per kept grasp (grasps/s counts kept)",
     )
+    parser.add_argument("--screen", type=int, default=1, help="seeds screened per optimised seed")
     args = parser.parse_args()
     wp.config.quiet = True
     wp.init()
@@ -106,13 +107,13 @@ def main() -> None:
     print(f"machine: {describe(args.device)}")
     print(
         f"warp {wp.__version__}; batch {args.objects} objects x {args.seeds} seeds "
-        f"(oversample {args.oversample}); jobs {args.jobs}"
+        f"(oversample {args.oversample}, screen {args.screen}); jobs {args.jobs}"
     )
-    base = SynthesisOptions(n_seeds=args.seeds, oversample=args.oversample)
+    base = SynthesisOptions(n_seeds=args.seeds, oversample=args.oversample, screen=args.screen)
     s = args.iters_scale
     schedule = {
         name: round(getattr(base, name) * s) for name in ("n_coarse", "n_pregrasp", "n_grasp")
-    }
+    } | {"n_screen": max(1, round(base.n_screen * s))}
     for hand in hands:
         pack = load_hand(hand)
         rates = {}

@@ -316,6 +316,7 @@ class GraspOptimizer:
         options: synthesis options.
         ngrasp: batch size B (all objects' seeds together).
         device: Warp device.
+        topology: the hand's topology if already derived (it takes about a second).
 
     """
 
@@ -326,13 +327,14 @@ class GraspOptimizer:
         options: SynthesisOptions,
         ngrasp: int,
         device: str,
+        topology: HandTopology | None = None,
     ):
         self.model = model
         self.options = options
         self.ngrasp = B = ngrasp
         self.device = d = device
         self.kin = HandKinematics(model, device)
-        self.top = top = hand_topology(model, self.kin, pressure_fingers)
+        self.top = top = topology or hand_topology(model, self.kin, pressure_fingers)
         self.ncontact = m = len(top.contact_bodyid)
         ns = model.nsphere
         self.fc = ForceClosure(options, B, m, top.pressure, d)
@@ -555,21 +557,9 @@ class GraspOptimizer:
 
     # -- the whole schedule ------------------------------------------------------------------
 
-    def run(self, qpos0: np.ndarray, objects: ObjectBatch) -> GraspResult:
-        """Optimise B grasps from their seeds and return pre-grasp, grasp, squeeze and energies.
-
-        Args:
-            qpos0: (B, nq) seeds, root xyz + quat wxyz + joints.
-            objects: each grasp's object mesh, gravity centre and torque length.
-
-        Returns:
-            The host result (`seed_index` is 0..B-1; the caller renumbers per shard).
-
-        Raises:
-            ValueError: shapes do not match the batch this optimiser was built for.
-
-        """
-        B, o = self.ngrasp, self.options
+    def _load(self, qpos0: np.ndarray, objects: ObjectBatch) -> None:
+        """Upload seeds and objects and reset the optimiser state."""
+        B = self.ngrasp
         if qpos0.shape != (B, self.model.nq):
             raise ValueError(f"qpos0 has shape {qpos0.shape} (expected {(B, self.model.nq)})")
         d = self.device
@@ -585,8 +575,44 @@ class GraspOptimizer:
         if self.fc.qp is not None:
             self.fc.qp.reset()
         wp.copy(self._fine_local, self._pad)
-        it = 0
-        for _ in range(o.n_coarse):
+
+    def screen(self, qpos0: np.ndarray, objects: ObjectBatch, n_iter: int):
+        """Run the first `n_iter` coarse iterations; return host (qpos, force-closure energy).
+
+        Args:
+            qpos0: (B, nq) seeds.
+            objects: each grasp's object.
+            n_iter: coarse iterations to run (at least 1).
+
+        Returns:
+            (B, nq) qpos after them and (B,) the force-closure energy of the last one.
+
+        """
+        self._load(qpos0, objects)
+        for it in range(n_iter):
+            self._iterate(it, 0, self.options.dist_coarse, self._pad)
+        return self.qpos.numpy().astype(np.float64), self.fc.energy.numpy().astype(np.float64)
+
+    def run(self, qpos0: np.ndarray, objects: ObjectBatch, start: int = 0) -> GraspResult:
+        """Optimise B grasps from their seeds and return pre-grasp, grasp, squeeze and energies.
+
+        Args:
+            qpos0: (B, nq) seeds, root xyz + quat wxyz + joints.
+            objects: each grasp's object mesh, gravity centre and torque length.
+            start: coarse iterations the seeds have already had (`screen`); the schedule
+                goes on from there.
+
+        Returns:
+            The host result (`seed_index` is 0..B-1; the caller renumbers per shard).
+
+        Raises:
+            ValueError: shapes do not match the batch this optimiser was built for.
+
+        """
+        B, o, d = self.ngrasp, self.options, self.device
+        self._load(qpos0, objects)
+        it = start
+        for _ in range(start, o.n_coarse):
             self._iterate(it, 0, o.dist_coarse, self._pad)
             it += 1
         # coarse -> fine: freeze the surface targets and put contacts on the links' spheres

@@ -1,10 +1,12 @@
 """Grasp synthesis for many objects of one hand in one batch: seeds, optimiser, results.
 
 `synthesize` is the package's top-level function: it uploads the object surfaces as
-`wp.Mesh`, draws `n_seeds x oversample` seeds per object from each object's own
-generator, optimises all objects' seeds together (B = nobject x seeds, one launch per
-energy term per iteration), splits the result back per object and keeps each object's
-`n_seeds` grasps of lowest final QP residual.
+`wp.Mesh`, draws `n_seeds x oversample x screen` seeds per object from each object's own
+generator, screens them (the first `n_screen` coarse iterations, keeping the `1 / screen`
+of lowest force-closure energy per object), optimises all objects' remaining seeds
+together (B = nobject x seeds, one launch per energy term per iteration), splits the
+result back per object and keeps each object's `n_seeds` grasps of lowest final QP
+residual.
 """
 
 from __future__ import annotations
@@ -70,7 +72,8 @@ def synthesize(
     if len(objects) != len(rngs):
         raise ValueError(f"got {len(objects)} objects and {len(rngs)} generators (expected equal)")
     model = pack.model
-    n = options.n_seeds * options.oversample  # seeds optimised per object
+    n = options.n_seeds * options.oversample  # seeds optimised to the end per object
+    drawn = n * options.screen  # seeds drawn per object
     pressure = [(p.fingers, p.lower) for p in pack.spec.qp_pressure]
     opt = GraspOptimizer(model, pressure, options, n * len(objects), device)
     palm = palm_in_root(model, opt.kin)
@@ -86,21 +89,23 @@ def synthesize(
             trimesh.Trimesh(o.vertices, o.faces, process=False),
             palm,
             model.init_qpos,
-            dataclasses.replace(options, n_seeds=n),
+            dataclasses.replace(options, n_seeds=drawn),
             rng,
         )
         for o, rng in zip(objects, rngs, strict=True)
     ]
-    batch = ObjectBatch(
-        mesh_ids=np.repeat(np.array([m.id for m in meshes], np.uint64), n),
-        centre=np.repeat(
-            np.array([o.centre for o in objects], np.float64).reshape(-1, 3), n, axis=0
-        ),
-        length=np.repeat(np.array([o.length for o in objects], np.float64), n),
-        lower=np.repeat(np.array([np.min(o.vertices, axis=0) for o in objects]), n, axis=0),
-        upper=np.repeat(np.array([np.max(o.vertices, axis=0) for o in objects]), n, axis=0),
-    )
-    result = opt.run(np.concatenate(seeds), batch)
+    qpos0, origin, start = np.concatenate(seeds), np.tile(np.arange(drawn), len(objects)), 0
+    if options.screen > 1:
+        screener = GraspOptimizer(
+            model, pressure, options, drawn * len(objects), device, topology=opt.top
+        )
+        qpos0, fc = screener.screen(qpos0, _object_rows(objects, meshes, drawn), options.n_screen)
+        del screener  # its device arrays are options.screen times the optimiser's
+        rows = np.concatenate(
+            [k * drawn + _best(fc[k * drawn : (k + 1) * drawn], n) for k in range(len(objects))]
+        )
+        qpos0, origin, start = qpos0[rows], origin[rows], options.n_screen
+    result = opt.run(qpos0, _object_rows(objects, meshes, n), start=start)
     out = []
     for k in range(len(objects)):
         qp = result.energy["qp"][k * n : (k + 1) * n]
@@ -114,14 +119,27 @@ def synthesize(
                 contact_pos=result.contact_pos[keep],
                 contact_normal=result.contact_normal[keep],
                 qp_force=result.qp_force[keep],
-                seed_index=keep - k * n,
+                seed_index=origin[keep],
             )
         )
     return out
 
 
-def _best(qp: np.ndarray, n: int) -> np.ndarray:
-    """Return the seed indices of the n lowest QP residuals, in seed order (all if n fit)."""
-    if len(qp) <= n:
-        return np.arange(len(qp), dtype=np.int64)
-    return np.sort(np.argsort(qp, kind="stable")[:n]).astype(np.int64)
+def _object_rows(objects: Sequence[GraspObject], meshes: Sequence[wp.Mesh], n: int) -> ObjectBatch:
+    """Return the batch of `n` consecutive grasps per object."""
+    return ObjectBatch(
+        mesh_ids=np.repeat(np.array([m.id for m in meshes], np.uint64), n),
+        centre=np.repeat(
+            np.array([o.centre for o in objects], np.float64).reshape(-1, 3), n, axis=0
+        ),
+        length=np.repeat(np.array([o.length for o in objects], np.float64), n),
+        lower=np.repeat(np.array([np.min(o.vertices, axis=0) for o in objects]), n, axis=0),
+        upper=np.repeat(np.array([np.max(o.vertices, axis=0) for o in objects]), n, axis=0),
+    )
+
+
+def _best(energy: np.ndarray, n: int) -> np.ndarray:
+    """Return the seed indices of the n lowest energies, in seed order (all if n fit)."""
+    if len(energy) <= n:
+        return np.arange(len(energy), dtype=np.int64)
+    return np.sort(np.argsort(energy, kind="stable")[:n]).astype(np.int64)

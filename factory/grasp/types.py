@@ -44,6 +44,11 @@ class SynthesisOptions:
             (1 keeps every seed, as BODex). Measured on the quickstart objects, 32 seeds
             each: keeping the better half by QP residual validated 75% against 56% for all
             of them, at twice the optimiser work per kept grasp.
+        screen: seeds drawn per optimised seed: `n_seeds x oversample x screen` seeds per
+            object run the first `n_screen` coarse iterations and the `1 / screen` of lowest
+            force-closure energy go on (1 screens nothing). A cheap way to start from more
+            seeds: at 50 of 700 iterations, a seed costs a fourteenth of a full one.
+        n_screen: coarse iterations of the screening run (part of `n_coarse`).
         mu: friction coefficient of the synthesis QP (BODex 0.1; the benchmark simulates 0.6).
         f_min: lower bound of each contact's normal force in the QP.
         f_max: upper bound of each contact's normal force in the QP.
@@ -97,6 +102,8 @@ class SynthesisOptions:
     squeeze: Literal["extrapolate", "wrench"] = "wrench"
     n_seeds: int = 20
     oversample: int = 1
+    screen: int = 1
+    n_screen: int = 50
     mu: float = 0.1
     f_min: float = 0.01
     f_max: float = 1.0
@@ -142,6 +149,8 @@ class SynthesisOptions:
         for name in (
             "n_seeds",
             "oversample",
+            "screen",
+            "n_screen",
             "qp_interval",
             "qp_max_iter",
             "fine_interval",
@@ -152,6 +161,11 @@ class SynthesisOptions:
         for name in ("n_coarse", "n_pregrasp", "n_grasp"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"got {getattr(self, name)!r} (expected {name} >= 0)")
+        if self.screen > 1 and self.n_screen > self.n_coarse:
+            raise ValueError(
+                f"got n_screen {self.n_screen!r} and n_coarse {self.n_coarse!r} "
+                "(expected n_screen <= n_coarse: screening runs the first coarse iterations)"
+            )
         if not self.mu >= 0.0:
             raise ValueError(f"got {self.mu!r} (expected mu >= 0)")
         if not 0.0 <= self.f_min <= self.f_max:

@@ -64,10 +64,13 @@ def test_contact_queries_and_energy_match_between_cpu_and_cuda():
         np.testing.assert_allclose(b, a, atol=1e-3 * max(1.0, np.abs(a).max()))
 
 
-def test_short_synthesis_matches_between_cpu_and_cuda(leap):
+@pytest.mark.parametrize("screen", [1, 2])
+def test_short_synthesis_matches_between_cpu_and_cuda(leap, screen):
     mesh = sphere(0.04)
     obj = GraspObject(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.zeros(3), 0.07)
-    opts = SynthesisOptions(n_seeds=8, n_coarse=5, n_pregrasp=2, n_grasp=2)
+    opts = SynthesisOptions(
+        n_seeds=8, n_coarse=5, n_pregrasp=2, n_grasp=2, screen=screen, n_screen=3
+    )
     a = synthesize(leap, [obj], opts, [np.random.default_rng(2)], "cpu")[0]
     b = synthesize(leap, [obj], opts, [np.random.default_rng(2)], "cuda")[0]
     np.testing.assert_allclose(b.grasp, a.grasp, atol=1e-3)

@@ -93,6 +93,30 @@ def test_oversampling_keeps_the_seeds_of_lowest_qp_residual(leap):
         assert best.energy["qp"].max() <= np.delete(all_seeds.energy["qp"], expected).min()
 
 
+def test_screening_continues_the_schedule_of_the_kept_seeds(leap):
+    # screening all the coarse iterations, then nothing more: the kept grasps must be the
+    # unscreened run's grasps of the same seeds, bit for bit (the final QP restarts cold,
+    # so its forces agree only to the solver's tolerance)
+    opts = dataclasses.replace(SHORT, n_seeds=6, n_coarse=8, n_pregrasp=0, n_grasp=0)
+    objs = [_object(sphere(0.04)), _object(box(BOX))]
+    every = synthesize(leap, objs, opts, [np.random.default_rng(k) for k in (4, 5)], "cpu")
+    screened = dataclasses.replace(opts, n_seeds=2, screen=3, n_screen=8)
+    kept = synthesize(leap, objs, screened, [np.random.default_rng(k) for k in (4, 5)], "cpu")
+    for all_seeds, best in zip(every, kept, strict=True):
+        assert len(best.seed_index) == 2 and len(set(best.seed_index)) == 2
+        np.testing.assert_array_equal(best.grasp, all_seeds.grasp[best.seed_index])
+        np.testing.assert_allclose(best.qp_force, all_seeds.qp_force[best.seed_index], atol=2e-3)
+
+
+def test_screening_lowers_the_final_qp_residual(leap):
+    opts = dataclasses.replace(SHORT, n_seeds=6, n_coarse=30, n_pregrasp=5, n_grasp=5)
+    obj = [_object(box(BOX))]
+    plain = synthesize(leap, obj, opts, [np.random.default_rng(3)], "cpu")[0]
+    screened = dataclasses.replace(opts, screen=4, n_screen=15)
+    kept = synthesize(leap, obj, screened, [np.random.default_rng(3)], "cpu")[0]
+    assert np.mean(kept.energy["qp"]) < np.mean(plain.energy["qp"])
+
+
 def test_fine_stage_force_closure_lowers_the_qp_residual(leap):
     opts = dataclasses.replace(SHORT, n_seeds=8, n_coarse=20, n_pregrasp=30, n_grasp=30)
     obj = [_object(box(BOX))]
