@@ -5,7 +5,7 @@ Usage:
     .venv/bin/python bench/grasps.py --device cuda --objects 64 --seeds 64
 
 Each (hand, energy) pair first runs a short warm-up (Warp compiles and loads its modules),
-then the full default schedule (500 + 100 + 100 iterations) on `objects` spheres and
+then the full default schedule (300 + 100 + 100 iterations) on `objects` spheres and
 boxes with `seeds` seeds each, timed with a device synchronise. The BODex/DFC ratio is
 measured in the same run; BODex's own figure (49.8 grasps/s, Shadow, RTX 3090) is quoted,
 not measured, for scale.
@@ -58,17 +58,20 @@ def _worker(job):
     wp.config.quiet = True
     wp.init()
     pack = load_hand(hand)
-    objs = objects(nobj)
-    run(pack, objs, dataclasses.replace(options, n_coarse=5, n_pregrasp=5, n_grasp=5), device)
+    return _warm_then_run(pack, objects(nobj), options, device)
+
+
+def _warm_then_run(pack, objs, options, device) -> float:
+    """Compile every kernel with a 5-iteration run, then return the wall of the real one."""
+    warm = dataclasses.replace(options, n_coarse=5, n_pregrasp=5, n_grasp=5, n_screen=1)
+    run(pack, objs, warm, device)
     return run(pack, objs, options, device)
 
 
 def timed(hand, pack, nobj, options, device, jobs) -> float:
     """Wall time of the whole batch; with jobs > 1 the objects are split over processes."""
     if jobs == 1:
-        objs = objects(nobj)
-        run(pack, objs, dataclasses.replace(options, n_coarse=5, n_pregrasp=5, n_grasp=5), device)
-        return run(pack, objs, options, device)
+        return _warm_then_run(pack, objects(nobj), options, device)
     # each CPU process runs one Warp thread; all start together, the slowest sets the wall
     ctx = multiprocessing.get_context("spawn")
     share = [nobj // jobs + (k < nobj % jobs) for k in range(jobs)]

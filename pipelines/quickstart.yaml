@@ -16,7 +16,7 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    with: {hand: leap, n_seeds: 16, oversample: 2}  # optimise 32 seeds, keep the 16 best
+    with: {hand: leap, n_seeds: 16, screen: 4, oversample: 4}  # screen 256 seeds, optimise 64, keep the 16 best
   - id: validate
     uses: validate
     needs: [grasps, objects]

@@ -15,7 +15,7 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    with: {hand: shadow, n_seeds: 64, oversample: 2}  # optimise 128 seeds, keep the 64 best
+    with: {hand: shadow, n_seeds: 64, screen: 4, oversample: 4}  # screen 1024 seeds, optimise 256, keep the 64 best
     resources: {gpus: 1}
   - id: validate
     uses: validate

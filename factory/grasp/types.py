@@ -57,9 +57,10 @@ class SynthesisOptions:
         qp_interval: iterations between QP re-solves (forces held fixed in between).
         qp_max_iter: ADMM iteration cap per solve.
         qp_eps: ADMM absolute and relative residual tolerance.
-        n_coarse: coarse-stage iterations (pad contacts, force-closure energy); BODex 300,
-            500 here: after 300 a third of the quickstart seeds still had a QP residual above
-            0.4, and those grasps rarely hold.
+        n_coarse: coarse-stage iterations (pad contacts, force-closure energy), BODex's 300.
+            500 raised single-seed quality (after 300 a third of the quickstart seeds had a
+            QP residual above 0.4) but not that of screened, oversampled runs (recipe
+            shards, `screen` 4, `oversample` 4: SSR 74.6% with 500, 73.3% with 300).
         n_pregrasp: fine-stage iterations ending at the pre-grasp.
         n_grasp: fine-stage iterations ending at the grasp.
         dist_coarse: coarse-stage target contact distance alpha, m.
@@ -112,7 +113,7 @@ class SynthesisOptions:
     qp_interval: int = 5
     qp_max_iter: int = 200
     qp_eps: float = 1e-3
-    n_coarse: int = 500
+    n_coarse: int = 300
     n_pregrasp: int = 100
     n_grasp: int = 100
     dist_coarse: float = 0.01

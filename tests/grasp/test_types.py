@@ -3,12 +3,13 @@ import pytest
 from factory.grasp.types import Energy, SynthesisOptions
 
 
-def test_defaults_are_bodex_but_a_longer_coarse_stage():
+def test_defaults_are_bodex_schedule():
     o = SynthesisOptions()
-    assert (o.n_coarse, o.n_pregrasp, o.n_grasp) == (500, 100, 100)
+    assert (o.n_coarse, o.n_pregrasp, o.n_grasp) == (300, 100, 100)
     assert (o.dist_coarse, o.dist_pregrasp, o.dist_grasp) == (0.01, 0.01, 0.0)
     assert o.mu == 0.1 and o.k_lower == 0.2 and o.qp_interval == 5
-    assert o.energy == Energy.BODEX and o.n_iters == 700
+    assert o.energy == Energy.BODEX and o.n_iters == 500
+    assert o.screen == 1 and o.oversample == 1  # BODex keeps every seed
 
 
 @pytest.mark.parametrize(
@@ -18,6 +19,11 @@ def test_defaults_are_bodex_but_a_longer_coarse_stage():
         ({"squeeze": "x"}, "got 'x' (expected squeeze one of extrapolate, wrench)"),
         ({"n_seeds": 0}, "got 0 (expected n_seeds >= 1)"),
         ({"n_grasp": -1}, "got -1 (expected n_grasp >= 0)"),
+        (
+            {"screen": 2, "n_screen": 400},
+            "got n_screen 400 and n_coarse 300 (expected n_screen <= n_coarse: "
+            "screening runs the first coarse iterations)",
+        ),
         ({"mu": -0.1}, "got -0.1 (expected mu >= 0)"),
         ({"f_min": 2.0}, "got f_min 2.0 and f_max 1.0 (expected 0 <= f_min <= f_max)"),
         (
