@@ -108,21 +108,23 @@ def test_screening_continues_the_schedule_of_the_kept_seeds(leap):
         np.testing.assert_allclose(best.qp_force, all_seeds.qp_force[best.seed_index], atol=2e-3)
 
 
-def test_screening_lowers_the_final_qp_residual(leap):
-    opts = dataclasses.replace(SHORT, n_seeds=6, n_coarse=30, n_pregrasp=5, n_grasp=5)
+@pytest.mark.parametrize(
+    ("schedule", "change"),
+    [
+        pytest.param((30, 5, 5), {"screen": 4, "n_screen": 15}, id="screening"),
+        pytest.param((20, 30, 30), {"w_fine_fc": 10.0, "w_regu": 30000.0}, id="fine-stage-fc"),
+    ],
+)
+def test_option_lowers_the_final_qp_residual(leap, schedule, change):
+    n_coarse, n_pregrasp, n_grasp = schedule
+    opts = dataclasses.replace(
+        SHORT, n_seeds=6, n_coarse=n_coarse, n_pregrasp=n_pregrasp, n_grasp=n_grasp
+    )
     obj = [_object(box(BOX))]
     plain = synthesize(leap, obj, opts, [np.random.default_rng(3)], "cpu")[0]
-    screened = dataclasses.replace(opts, screen=4, n_screen=15)
-    kept = synthesize(leap, obj, screened, [np.random.default_rng(3)], "cpu")[0]
-    assert np.mean(kept.energy["qp"]) < np.mean(plain.energy["qp"])
-
-
-def test_fine_stage_force_closure_lowers_the_qp_residual(leap):
-    opts = dataclasses.replace(SHORT, n_seeds=8, n_coarse=20, n_pregrasp=30, n_grasp=30)
-    obj = [_object(box(BOX))]
-    plain = synthesize(leap, obj, opts, [np.random.default_rng(3)], "cpu")[0]
-    fine = dataclasses.replace(opts, w_fine_fc=10.0, w_regu=30000.0)
-    kept = synthesize(leap, obj, fine, [np.random.default_rng(3)], "cpu")[0]
+    kept = synthesize(
+        leap, obj, dataclasses.replace(opts, **change), [np.random.default_rng(3)], "cpu"
+    )[0]
     assert np.mean(kept.energy["qp"]) < np.mean(plain.energy["qp"])
 
 
