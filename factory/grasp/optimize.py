@@ -20,18 +20,17 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import warp as wp
 
-from factory.geometry.rotations import quat_to_mat
 from factory.grasp.bodex import qp_energy
 from factory.grasp.contact import coarse_energy, fine_energy, fine_points, probe
 from factory.grasp.energy import ForceClosure
-from factory.grasp.penetration import collision_pairs, object_penetration, self_penetration
+from factory.grasp.penetration import object_penetration, self_penetration
 from factory.grasp.qp import BatchedQP
 from factory.grasp.squeeze import squeeze_extrapolate, squeeze_wrench
+from factory.grasp.topology import HandTopology, hand_topology
 from factory.grasp.types import (
     Energy,
     GraspResult,
@@ -103,208 +102,6 @@ def _freeze_targets(
     graspid, contactid = wp.tid()
     target_out[graspid, contactid] = closest_in[graspid, contactid]
     target_normal_out[graspid, contactid] = normal_in[graspid, contactid]
-
-
-@dataclass(frozen=True)
-class HandTopology:
-    """What the optimiser takes from a hand model (host arrays).
-
-    Attributes:
-        contact_bodyid: (m,) link of each contact (the first contact point of each finger).
-        contact_pos: (m, 3) pad point in that link's frame, m.
-        pressure: QP pressure sets as (contact indices, lower bound).
-        dof_group: (nq,) step group of each qpos entry: 0 translation, 1 rotation, 2 + f finger f.
-        ngroup: number of groups.
-        pairs: (npair, 2) sphere pairs checked for self-collision.
-        surface_adr: (m,) first entry of each contact link in the link surface point list.
-        surface_num: (m,) number of surface points of each contact link.
-        surface_pos: (nsurf, 3) points on the contact links' collision geoms, link frame, m.
-        pen_bodyid: (npen,) body of each hand-object penetration probe.
-        pen_pos: (npen, 3) probes in their body frame: the centres of the spheres of every
-            link but the contact links (shrunk to their link's collision geoms), then the
-            contact links' surface points, m.
-        pen_radius: (npen,) probe radii (0 for surface points), m.
-
-    """
-
-    contact_bodyid: np.ndarray
-    contact_pos: np.ndarray
-    pressure: tuple[tuple[tuple[int, ...], float], ...]
-    dof_group: np.ndarray
-    ngroup: int
-    pairs: np.ndarray
-    surface_adr: np.ndarray
-    surface_num: np.ndarray
-    surface_pos: np.ndarray
-    pen_bodyid: np.ndarray
-    pen_pos: np.ndarray
-    pen_radius: np.ndarray
-
-
-# Probes kept per contact link, spread evenly over its collision surface. They are the
-# link's only hand-object penetration probes, so an object edge or corner can poke into a
-# flat pad between two of them by about half their spacing.
-_MAX_SURFACE = 192
-
-
-def _collision_surface(model: HandModel, geom: int):
-    """Return a geom's collision surface as a trimesh in its body frame (None if unsupported).
-
-    Mesh geoms give their convex hull: MuJoCo collides a mesh as its hull, and a low-poly
-    link mesh has no vertex inside its large flat faces.
-    """
-    import trimesh
-
-    kind, size = int(model.geom_type[geom]), model.geom_size[geom]
-    if model.geom_meshid[geom] >= 0:
-        surface = trimesh.Trimesh(model.mesh_vert[model.geom_meshid[geom]]).convex_hull
-    elif kind == 6:  # box
-        surface = trimesh.creation.box(extents=2.0 * size)
-    elif kind == 2:  # sphere
-        surface = trimesh.creation.icosphere(subdivisions=2, radius=size[0])
-    elif kind == 3:  # capsule
-        surface = trimesh.creation.capsule(height=2.0 * size[1], radius=size[0])
-    else:
-        return None
-    transform = np.eye(4)
-    transform[:3, :3], transform[:3, 3] = quat_to_mat(model.geom_quat[geom]), model.geom_pos[geom]
-    return surface.apply_transform(transform)
-
-
-def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
-    """Return (n, 3) points spread over a link's collision surface, in the link frame, m.
-
-    The surfaces' vertices and area-weighted samples (fixed seed), thinned to at most
-    `_MAX_SURFACE` by farthest-point sampling: each is a penetration probe every step, and
-    they are the candidates of the fine contact point (reference §6.1: the link's closest
-    point to the object, held fixed in the link frame), so fine contacts lie on the real
-    collision surface, not on the circumscribing spheres.
-    """
-    import trimesh
-
-    surfaces = [
-        mesh
-        for g in np.flatnonzero(model.geom_bodyid == bodyid)
-        if (mesh := _collision_surface(model, int(g))) is not None
-    ]
-    if not surfaces:
-        return np.zeros((0, 3))
-    union = trimesh.util.concatenate(surfaces)
-    samples, _ = trimesh.sample.sample_surface(union, 16 * _MAX_SURFACE, seed=0)
-    pts = np.concatenate([union.vertices, samples])
-    # farthest-point sampling from the point farthest from the centroid: deterministic
-    chosen = [int(np.argmax(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))]
-    gap = np.linalg.norm(pts - pts[chosen[0]], axis=1)
-    while len(chosen) < min(_MAX_SURFACE, len(pts)):
-        chosen.append(int(np.argmax(gap)))
-        gap = np.minimum(gap, np.linalg.norm(pts - pts[chosen[-1]], axis=1))
-    return pts[chosen]
-
-
-def sphere_slack(model: HandModel) -> np.ndarray:
-    """Return (ns,) the fraction by which each sphere may shrink and still cover its link.
-
-    Fitted spheres circumscribe their link's collision geoms, often by millimetres, which
-    would hold the hand off the object by that much. Per link, all its spheres shrink by
-    the largest common margin that keeps the outermost collision point on the spheres'
-    union (at most half their radius).
-    """
-    slack = np.zeros(model.nsphere)
-    for b in np.unique(model.sphere_bodyid):
-        ids = np.flatnonzero(model.sphere_bodyid == b)
-        pts = link_surface_points(model, int(b))
-        if len(pts) == 0:
-            continue
-        gap = np.linalg.norm(pts[:, None] - model.sphere_pos[ids][None], axis=-1)
-        gap = (gap - model.sphere_radius[ids][None]).min(axis=1)  # signed gap to the union
-        margin = max(-gap.max(), 0.0)
-        slack[ids] = np.minimum(margin / model.sphere_radius[ids], 0.5)
-    return slack
-
-
-def _rest_points(kin: HandKinematics, qpos: np.ndarray, body: np.ndarray, local: np.ndarray):
-    """Return (npoint, 3) world positions of link points at one host pose."""
-    q = wp.array(np.asarray(qpos, np.float32)[None], dtype=float, device=kin.device)
-    xpos, xquat = kin.forward(q)
-    return kin.transform_points(xpos, xquat, body, local).numpy()[0].astype(np.float64)
-
-
-def hand_topology(
-    model: HandModel,
-    kin: HandKinematics,
-    pressure_fingers: Sequence[tuple[Sequence[str], float]],
-) -> HandTopology:
-    """Derive contacts, pressure sets, step groups and collision pairs from a hand model.
-
-    Args:
-        model: the hand.
-        kin: its kinematics (for the rest pose of the spheres).
-        pressure_fingers: the pack's pressure sets as (finger names, lower bound).
-
-    Returns:
-        The topology; contact i is finger i's first (pad) contact point.
-
-    Raises:
-        ValueError: a finger has no contact point, or a pressure set names an unknown finger.
-
-    """
-    first = []
-    for f, name in enumerate(model.finger_names):
-        ids = np.flatnonzero(model.contact_fingerid == f)
-        if len(ids) == 0:
-            raise ValueError(f"finger {name!r} has no contact point (expected at least one)")
-        first.append(ids[0])
-    first = np.asarray(first)
-    contact_bodyid = model.contact_bodyid[first].astype(np.int32)
-    pressure = []
-    for fingers, lower in pressure_fingers:
-        unknown = [f for f in fingers if f not in model.finger_names]
-        if unknown:
-            raise ValueError(
-                f"pressure set names finger {unknown[0]!r} (expected one of {list(model.finger_names)})"
-            )
-        pressure.append((tuple(model.finger_names.index(f) for f in fingers), float(lower)))
-    dof_group = np.zeros(model.nq, np.int32)
-    dof_group[3:7] = 1
-    finger_of_body = np.full(model.nbody, -1)
-    for f, tip in enumerate(model.fingertip_bodyid):
-        b = int(tip)
-        while b > 0 and finger_of_body[b] < 0:
-            finger_of_body[b] = f
-            b = int(model.body_parentid[b])
-    ngroup = 2 + model.nfinger
-    for j in range(model.njnt):
-        f = finger_of_body[model.jnt_bodyid[j]]
-        dof_group[7 + j] = 2 + f if f >= 0 else ngroup
-    if np.any(dof_group == ngroup):
-        ngroup += 1
-    rest = _rest_points(kin, model.init_qpos, model.sphere_bodyid, model.sphere_pos)
-    pairs = collision_pairs(model.sphere_bodyid, model.body_parentid, rest, model.sphere_radius)
-    adr, num, pos = [], [], []
-    for b in contact_bodyid:
-        pts = link_surface_points(model, int(b))
-        adr.append(len(pos))
-        num.append(len(pts))
-        pos.extend(pts)
-    if not pos:
-        raise ValueError("contact links have no collision geoms (expected mesh or primitive geoms)")
-    surface_body = np.repeat(contact_bodyid, num)
-    keep = ~np.isin(model.sphere_bodyid, contact_bodyid)
-    pen_sphere_radius = model.sphere_radius * (1.0 - sphere_slack(model))
-    return HandTopology(
-        contact_bodyid=contact_bodyid,
-        contact_pos=model.contact_pos[first].astype(np.float32),
-        pressure=tuple(pressure),
-        dof_group=dof_group,
-        ngroup=ngroup,
-        pairs=pairs,
-        surface_adr=np.asarray(adr, np.int32),
-        surface_num=np.asarray(num, np.int32),
-        surface_pos=np.asarray(pos, np.float32),
-        pen_bodyid=np.concatenate([model.sphere_bodyid[keep], surface_body]).astype(np.int32),
-        pen_pos=np.concatenate([model.sphere_pos[keep], np.asarray(pos)]).astype(np.float32),
-        pen_radius=np.concatenate([pen_sphere_radius[keep], np.zeros(len(pos))]).astype(np.float32),
-    )
 
 
 class GraspOptimizer:

@@ -7,7 +7,7 @@ are on), every other link at its collision spheres shrunk onto its collision geo
 import numpy as np
 import warp as wp
 
-from factory.grasp.optimize import link_surface_points, sphere_slack
+from factory.grasp.topology import link_surface_points, sphere_slack
 from factory.hands import HandKinematics
 
 

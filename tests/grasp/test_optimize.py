@@ -147,7 +147,7 @@ def test_full_schedule_touches_without_penetrating(leap, shape, energy):
 
 
 def test_topology_takes_each_fingers_pad_and_groups_joints_per_finger(leap):
-    from factory.grasp.optimize import hand_topology
+    from factory.grasp.topology import hand_topology
     from factory.hands import HandKinematics
 
     m = leap.model
@@ -161,7 +161,7 @@ def test_topology_takes_each_fingers_pad_and_groups_joints_per_finger(leap):
 
 
 def test_topology_errors_name_the_finger(leap):
-    from factory.grasp.optimize import hand_topology
+    from factory.grasp.topology import hand_topology
     from factory.hands import HandKinematics
 
     m = leap.model
