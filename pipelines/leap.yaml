@@ -15,7 +15,8 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    with: {hand: leap, n_seeds: 64, screen: 4, oversample: 4}  # screen 1024 seeds, optimise 256, keep the 64 best
+    # screen 2048 seeds, optimise 512, keep the 64 best
+    with: {hand: leap, n_seeds: 64, screen: 4, oversample: 8}
     resources: {gpus: 1}
   - id: validate
     uses: validate

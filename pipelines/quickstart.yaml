@@ -16,7 +16,8 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    with: {hand: leap, n_seeds: 16, screen: 4, oversample: 4}  # screen 256 seeds, optimise 64, keep the 16 best
+    # screen 512 seeds, optimise 128, keep the 16 best
+    with: {hand: leap, n_seeds: 16, screen: 4, oversample: 8}
   - id: validate
     uses: validate
     needs: [grasps, objects]
