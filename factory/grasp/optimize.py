@@ -30,7 +30,7 @@ from factory.grasp.energy import ForceClosure
 from factory.grasp.penetration import object_penetration, self_penetration
 from factory.grasp.qp import BatchedQP
 from factory.grasp.squeeze import squeeze_extrapolate, squeeze_wrench
-from factory.grasp.topology import HandTopology, hand_topology
+from factory.grasp.topology import hand_topology
 from factory.grasp.types import (
     Energy,
     GraspResult,
@@ -113,7 +113,6 @@ class GraspOptimizer:
         options: synthesis options.
         ngrasp: batch size B (all objects' seeds together).
         device: Warp device.
-        topology: the hand's topology if already derived (it takes about a second).
 
     """
 
@@ -124,14 +123,13 @@ class GraspOptimizer:
         options: SynthesisOptions,
         ngrasp: int,
         device: str,
-        topology: HandTopology | None = None,
     ):
         self.model = model
         self.options = options
         self.ngrasp = B = ngrasp
         self.device = d = device
         self.kin = HandKinematics(model, device)
-        self.top = top = topology or hand_topology(model, self.kin, pressure_fingers)
+        self.top = top = hand_topology(model, self.kin, pressure_fingers)
         self.ncontact = m = len(top.contact_bodyid)
         ns = model.nsphere
         self.fc = ForceClosure(options, B, m, top.pressure, d)

@@ -96,9 +96,7 @@ def synthesize(
     ]
     qpos0, origin, start = np.concatenate(seeds), np.tile(np.arange(drawn), len(objects)), 0
     if options.screen > 1:
-        screener = GraspOptimizer(
-            model, pressure, options, drawn * len(objects), device, topology=opt.top
-        )
+        screener = GraspOptimizer(model, pressure, options, drawn * len(objects), device)
         qpos0, fc = screener.screen(qpos0, _object_rows(objects, meshes, drawn), options.n_screen)
         del screener  # its device arrays are options.screen times the optimiser's
         rows = np.concatenate(

@@ -1,8 +1,8 @@
 """What the grasp optimiser takes from a hand model: contacts, step groups, probes.
 
-Derived once per `HandModel` and cached by identity (a weak reference, so a dropped model
-frees it): the contact links' surface points come from farthest-point sampling of their
-collision geoms, the longest host step of building an optimiser.
+The contact links' surface points (farthest-point sampling of their collision geoms, the
+slow part) are cached per `HandModel` by identity, through a weak reference so a dropped
+model frees them: a second optimiser of the same hand derives its topology in milliseconds.
 """
 
 from __future__ import annotations
