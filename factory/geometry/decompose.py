@@ -5,6 +5,10 @@ decomposition serves every scale. Each piece is replaced by its convex hull (CoA
 pieces are hulls up to round-off; MuJoCo takes the hull of a mesh geom anyway), and the
 pieces are ordered by their centroids so the files are numbered the same on every run.
 A mesh that already fills its convex hull is returned as that hull without running CoACD.
+
+The pieces' union bulges past the surface where a piece bridges a concavity (by millimetres
+on household objects at grasp scale), and the simulator collides with that union, not
+with the surface: `collision_surface` gives its boundary, for the grasp optimiser.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ import logging
 
 import numpy as np
 
+from factory.geometry.repair import to_manifold, to_trimesh
 from factory.geometry.types import CoacdOptions, MeshRejected, TriMesh
 
 logger = logging.getLogger(__name__)
@@ -66,3 +71,13 @@ def decompose(mesh: TriMesh, options: CoacdOptions) -> tuple[TriMesh, ...]:
     pieces.sort(key=lambda piece: tuple(np.round(piece.vertices.mean(axis=0), 9)))
     logger.debug("coacd: %d pieces (threshold %.3g)", len(pieces), options.threshold)
     return tuple(pieces)
+
+
+def collision_surface(pieces: tuple[TriMesh, ...]) -> TriMesh:
+    """Return the boundary of the union of convex pieces (manifold3d boolean union)."""
+    import manifold3d
+
+    if len(pieces) == 1:
+        return pieces[0]
+    solids = [to_manifold(piece) for piece in pieces]
+    return to_trimesh(manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add))

@@ -2,7 +2,8 @@
 
 load -> normalise (MeshProcess `mesh_normalize`) -> repair to a watertight manifold ->
 simplify to the triangle budget -> normalise again (repair and simplification move the
-box slightly, and the scale must stay the half-diagonal exactly) -> CoACD pieces.
+box slightly, and the scale must stay the half-diagonal exactly) -> CoACD pieces -> the
+boundary of their union.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
-from factory.geometry.decompose import decompose
+from factory.geometry.decompose import collision_surface, decompose
 from factory.geometry.household import load_household
 from factory.geometry.io import load_mesh
 from factory.geometry.normalize import normalize
@@ -72,4 +73,10 @@ def prepare(mesh: TriMesh, options: PrepareOptions) -> PreparedObject:
     surface, _, _ = normalize(simple)
     pieces = decompose(surface, options.coacd)
     logger.debug("prepared: %s repair, %d triangles, %d pieces", method, surface.nface, len(pieces))
-    return PreparedObject(surface=surface, pieces=pieces, repair=method, source_nface=mesh.nface)
+    return PreparedObject(
+        surface=surface,
+        pieces=pieces,
+        collision=collision_surface(pieces),
+        repair=method,
+        source_nface=mesh.nface,
+    )

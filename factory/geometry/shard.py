@@ -1,4 +1,4 @@
-"""The files of one objects shard (`object.json`, `surface.obj`, `pieces/NNN.obj`, `object.xml`).
+"""The files of one objects shard (`object.json`, `surface.obj`, `collision.obj`, `pieces/`, `object.xml`).
 
 `object.json` (schema `object/v1`) is the record downstream stages read first: a
 rejected object has `rejected: true` and a `reason`, and no other file.
@@ -21,6 +21,7 @@ from factory.geometry.types import ObjectSource, PreparedObject
 SCHEMA = "object/v1"
 OBJECT_JSON = "object.json"
 SURFACE_OBJ = "surface.obj"
+COLLISION_OBJ = "collision.obj"
 PIECES_DIR = "pieces"
 OBJECT_XML = "object.xml"
 
@@ -42,6 +43,7 @@ def write_shard(
     surface = scaled(prepared.surface, scale)
     pieces = [scaled(piece, scale) for piece in prepared.pieces]
     write_obj(out / SURFACE_OBJ, surface)
+    write_obj(out / COLLISION_OBJ, scaled(prepared.collision, scale))
     (out / PIECES_DIR).mkdir()
     piece_files = []
     for pieceid, piece in enumerate(pieces):
@@ -65,7 +67,12 @@ def write_shard(
         "surface": {"nvert": surface.nvert, "nface": surface.nface},
         "source_nface": prepared.source_nface,
         "repair": prepared.repair,
-        "files": {"surface": SURFACE_OBJ, "pieces": piece_files, "mjcf": OBJECT_XML},
+        "files": {
+            "surface": SURFACE_OBJ,
+            "collision": COLLISION_OBJ,
+            "pieces": piece_files,
+            "mjcf": OBJECT_XML,
+        },
     }
     _write_json(out / OBJECT_JSON, record)
     return record

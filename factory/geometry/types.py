@@ -101,6 +101,7 @@ class PreparedObject:
     Attributes:
         surface: watertight surface, unit scale.
         pieces: convex pieces (CoACD), unit scale, in a fixed order.
+        collision: boundary of the pieces' union (what the simulator collides with).
         repair: how the surface was made watertight: `none`, `cleaned` or `remeshed`.
         source_nface: triangles of the input mesh before any processing.
 
@@ -108,6 +109,7 @@ class PreparedObject:
 
     surface: TriMesh
     pieces: tuple[TriMesh, ...]
+    collision: TriMesh
     repair: str
     source_nface: int
 

@@ -1,4 +1,4 @@
-"""Warp-ready object surfaces: `wp.Mesh` from a shard's `surface.obj`, batched SDF queries.
+"""Warp-ready object surfaces: `wp.Mesh` of a TriMesh, batched SDF queries.
 
 The grasp optimiser holds one `wp.Mesh` per object shard and asks, for B batches of n
 points with batch b against mesh `mesh_id[b]`, the signed distance (negative inside),
@@ -8,13 +8,10 @@ the closest surface point and the outward unit gradient of the distance.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import warp as wp
 
-from factory.geometry.io import read_obj
-from factory.geometry.shard import SURFACE_OBJ
 from factory.geometry.types import TriMesh
 
 wp.set_module_options({"enable_backward": False})
@@ -42,11 +39,6 @@ def build_mesh(mesh: TriMesh, device: str) -> wp.Mesh:
         points=wp.array(mesh.vertices.astype(np.float32), dtype=wp.vec3, device=device),
         indices=wp.array(mesh.faces.astype(np.int32).ravel(), dtype=wp.int32, device=device),
     )
-
-
-def load_surface(shard_dir: Path, device: str) -> wp.Mesh:
-    """Return the `wp.Mesh` of an objects shard's `surface.obj`."""
-    return build_mesh(read_obj(shard_dir / SURFACE_OBJ), device)
 
 
 @wp.kernel

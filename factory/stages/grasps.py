@@ -64,7 +64,7 @@ class GraspStage(Stage):
     ) -> None:
         """Optimise all non-rejected shards of the batch together and write their npz files."""
         from factory.geometry.io import read_obj
-        from factory.geometry.shard import SURFACE_OBJ, read_record
+        from factory.geometry.shard import COLLISION_OBJ, read_record
         from factory.grasp.io import GRASPS_NPZ, empty_arrays, grasp_arrays
         from factory.grasp.synthesize import synthesize
         from factory.grasp.types import GraspObject
@@ -83,7 +83,8 @@ class GraspStage(Stage):
                 write_npz(ctx.out(shard) / GRASPS_NPZ, empty)
                 ctx.progress.advance(params.n_seeds)
                 continue
-            surface = read_obj(folder / SURFACE_OBJ)
+            # The pieces' union, which the validator's simulator collides with.
+            surface = read_obj(folder / COLLISION_OBJ)
             length = 0.5 * float(np.linalg.norm(record["obb"]["extents"]))
             items.append(
                 GraspObject(surface.vertices, surface.faces, np.asarray(record["com"]), length)

@@ -1,9 +1,10 @@
 import numpy as np
 import trimesh
 
-from factory.geometry.decompose import decompose
+from factory.geometry.decompose import collision_surface, decompose
 from factory.geometry.normalize import normalize
 from factory.geometry.procedural import l_shape
+from factory.geometry.types import TriMesh
 
 from .conftest import FAST_COACD
 
@@ -28,3 +29,17 @@ def test_convex_mesh_is_its_own_hull(box):
     pieces = decompose(box, FAST_COACD)
     assert len(pieces) == 1
     assert np.isclose(trimesh.Trimesh(pieces[0].vertices, pieces[0].faces).volume, 1.0)
+
+
+def test_collision_surface_is_the_union_of_overlapping_pieces():
+    # Two unit cubes overlapping by half: the union is 1.5 long, 1.5 in volume, one solid.
+    cube = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    pieces = tuple(
+        TriMesh(np.asarray(cube.vertices) + offset, np.asarray(cube.faces, np.int64))
+        for offset in ([0.0, 0.0, 0.0], [0.5, 0.0, 0.0])
+    )
+    surface = collision_surface(pieces)
+    union = trimesh.Trimesh(surface.vertices, surface.faces)
+    assert union.is_watertight and union.body_count == 1
+    assert np.isclose(union.volume, 1.5, rtol=1e-6)
+    assert np.allclose(union.bounds, [[-0.5, -0.5, -0.5], [1.0, 0.5, 0.5]], atol=1e-6)

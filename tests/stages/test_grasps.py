@@ -21,7 +21,7 @@ def _upstream(root: Path) -> Upstreams:
             mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.04)
             lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in mesh.vertices]
             lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in mesh.faces]
-            (folder / "surface.obj").write_text("\n".join(lines) + "\n")
+            (folder / "collision.obj").write_text("\n".join(lines) + "\n")
             record |= {"com": [0.0, 0.0, 0.0], "obb": {"extents": [0.08, 0.08, 0.08]}}
         (folder / "object.json").write_text(json.dumps(record))
     view = UpstreamView(id="objects", uses="objects", params=None, shards=shards, root=root)

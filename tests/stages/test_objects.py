@@ -102,6 +102,13 @@ def test_shards_are_simulation_ready_and_byte_stable(tmp_path: Path):
         assert np.allclose((lower + upper) / 2, 0.0, atol=1e-7)
         assert np.isclose(np.linalg.norm(upper - lower) / 2, record["scale"], rtol=1e-6)
         assert surface.is_watertight
+        # The grasp optimiser's surface is the union of the pieces the simulator collides with.
+        collision = trimesh.load(folder / "collision.obj", process=False)
+        assert collision.is_watertight
+        volumes = [
+            trimesh.load(folder / p, process=False).volume for p in record["files"]["pieces"]
+        ]
+        assert max(volumes) - 1e-12 <= collision.volume <= sum(volumes) + 1e-12
     small = json.loads((ctx.root / "l@0.060/object.json").read_text())
     large = json.loads((ctx.root / "l@0.120/object.json").read_text())
     assert small["n_pieces"] >= 2 and small["n_pieces"] == large["n_pieces"]
