@@ -15,8 +15,8 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    # screen 2048 seeds, optimise 512, keep the 64 best; QP friction 0.2 (BODex 0.1, simulated 0.6)
-    with: {hand: leap, n_seeds: 64, screen: 4, oversample: 8, mu: 0.2}
+    # screen 2048 seeds, optimise 512, keep the 64 best; QP friction 0.3 (BODex 0.1, simulated 0.6)
+    with: {hand: leap, n_seeds: 64, screen: 4, oversample: 8, mu: 0.3}
     resources: {gpus: 1}
   - id: validate
     uses: validate

@@ -16,8 +16,8 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    # screen 512 seeds, optimise 128, keep the 16 best; QP friction 0.2 (BODex 0.1, simulated 0.6)
-    with: {hand: leap, n_seeds: 16, screen: 4, oversample: 8, mu: 0.2}
+    # screen 512 seeds, optimise 128, keep the 16 best; QP friction 0.3 (BODex 0.1, simulated 0.6)
+    with: {hand: leap, n_seeds: 16, screen: 4, oversample: 8, mu: 0.3}
   - id: validate
     uses: validate
     needs: [grasps, objects]
