@@ -20,7 +20,8 @@ from scipy.spatial.transform import Rotation
 
 from factory.grasp.types import SynthesisOptions
 
-logger = logging.getLogger(__name__)
+# trimesh warns when even sampling falls short of the count; the shortfall is topped up here.
+logging.getLogger("trimesh.sample").setLevel(logging.ERROR)
 
 NCANDIDATE = 128
 
