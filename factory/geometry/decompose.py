@@ -74,10 +74,20 @@ def decompose(mesh: TriMesh, options: CoacdOptions) -> tuple[TriMesh, ...]:
 
 
 def collision_surface(pieces: tuple[TriMesh, ...]) -> TriMesh:
-    """Return the boundary of the union of convex pieces (manifold3d boolean union)."""
+    """Return the boundary of the union of convex pieces (manifold3d boolean union).
+
+    Raises:
+        MeshRejected: a piece is not a closed manifold (its volume would silently drop out).
+
+    """
     import manifold3d
 
     if len(pieces) == 1:
         return pieces[0]
     solids = [to_manifold(piece) for piece in pieces]
+    for pieceid, solid in enumerate(solids):
+        if solid.status() != manifold3d.Error.NoError:
+            raise MeshRejected(
+                f"convex piece {pieceid} is not a closed manifold ({solid.status()})"
+            )
     return to_trimesh(manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add))

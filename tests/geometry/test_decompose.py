@@ -1,10 +1,11 @@
 import numpy as np
+import pytest
 import trimesh
 
 from factory.geometry.decompose import collision_surface, decompose
 from factory.geometry.normalize import normalize
 from factory.geometry.procedural import l_shape
-from factory.geometry.types import TriMesh
+from factory.geometry.types import MeshRejected, TriMesh
 
 from .conftest import FAST_COACD
 
@@ -43,3 +44,11 @@ def test_collision_surface_is_the_union_of_overlapping_pieces():
     assert union.is_watertight and union.body_count == 1
     assert np.isclose(union.volume, 1.5, rtol=1e-6)
     assert np.allclose(union.bounds, [[-0.5, -0.5, -0.5], [1.0, 0.5, 0.5]], atol=1e-6)
+
+
+def test_collision_surface_rejects_an_open_piece():
+    cube = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    closed = TriMesh(np.asarray(cube.vertices), np.asarray(cube.faces, np.int64))
+    opened = TriMesh(closed.vertices + 0.5, closed.faces[1:])  # one triangle missing
+    with pytest.raises(MeshRejected, match="piece 1 is not a closed manifold"):
+        collision_surface((closed, opened))
