@@ -84,10 +84,10 @@ class GraspStage(Stage):
                 ctx.progress.advance(params.n_seeds)
                 continue
             # The pieces' union, which the validator's simulator collides with.
-            surface = read_obj(folder / COLLISION_OBJ)
+            collision = read_obj(folder / COLLISION_OBJ)
             length = 0.5 * float(np.linalg.norm(record["obb"]["extents"]))
             items.append(
-                GraspObject(surface.vertices, surface.faces, np.asarray(record["com"]), length)
+                GraspObject(collision.vertices, collision.faces, np.asarray(record["com"]), length)
             )
             rngs.append(ctx.rng(shard))
             todo.append(shard)
