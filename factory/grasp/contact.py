@@ -277,10 +277,14 @@ def _fine_points(
     surface_adr: wp.array(dtype=int),
     surface_num: wp.array(dtype=int),
     surface_pos: wp.array(dtype=wp.vec3),
+    refine_adr: wp.array(dtype=int),
+    refine_num: wp.array(dtype=int),
+    refine_pos: wp.array(dtype=wp.vec3),
     # In:
     mesh_in: wp.array(dtype=wp.uint64),
     xpos_in: wp.array2d(dtype=wp.vec3),
     xquat_in: wp.array2d(dtype=wp.quat),
+    refine: bool,
     # Out:
     local_out: wp.array2d(dtype=wp.vec3),
 ):
@@ -290,6 +294,7 @@ def _fine_points(
     quat = xquat_in[graspid, bodyid]
     best = float(_MAX_DIST)  # noqa: UP018 (dynamic Warp variable)
     local = local_out[graspid, contactid]
+    nearest = int(-1)  # noqa: UP018 (dynamic Warp variable)
     for k in range(surface_num[contactid]):
         pointid = surface_adr[contactid] + k
         x = pos + wp.quat_rotate(quat, surface_pos[pointid])
@@ -298,6 +303,15 @@ def _fine_points(
         if hit and d < best:
             best = d
             local = surface_pos[pointid]
+            nearest = pointid
+    if refine and nearest >= 0:
+        for k in range(refine_num[nearest]):
+            y = refine_pos[refine_adr[nearest] + k]
+            x = pos + wp.quat_rotate(quat, y)
+            hit, d, p, g = surface_distance_within(mesh_in[graspid], x, wp.abs(best) + 1.0e-4)
+            if hit and d < best:
+                best = d
+                local = y
     local_out[graspid, contactid] = local
 
 
@@ -306,28 +320,51 @@ def fine_points(
     surface_adr: wp.array,
     surface_num: wp.array,
     surface_pos: wp.array,
+    refine_adr: wp.array,
+    refine_num: wp.array,
+    refine_pos: wp.array,
     mesh_ids: wp.array,
     xpos: wp.array2d,
     xquat: wp.array2d,
     local: wp.array2d,
+    refine: bool = True,
 ) -> None:
-    """Refresh each contact's link-frame point: its link's surface point nearest the object.
+    """Refresh each contact's link-frame point: its link's point nearest the object.
+
+    The nearest of the link's surface points first, then, with `refine`, the nearest of
+    the dense points around it.
 
     Args:
         contact_bodyid: (m,) link of each contact.
         surface_adr: (m,) first point of that link in the surface point list.
         surface_num: (m,) its number of points (0 keeps the current point).
         surface_pos: (nsurf,) vec3 points on the links' collision geoms, link frame, m.
+        refine_adr: (nsurf,) first dense point around each surface point in `refine_pos`.
+        refine_num: (nsurf,) number of dense points around it.
+        refine_pos: (nrefine,) vec3 dense link points, link frame, m.
         mesh_ids: (B,) object meshes.
         xpos: (B, nbody) vec3 body positions from FK.
         xquat: (B, nbody) quat (xyzw) body orientations from FK.
         local: (B, m) vec3 in/out link-frame contact points, m.
+        refine: search the dense points too.
 
     """
     wp.launch(
         _fine_points,
         dim=local.shape,
-        inputs=[contact_bodyid, surface_adr, surface_num, surface_pos, mesh_ids, xpos, xquat],
+        inputs=[
+            contact_bodyid,
+            surface_adr,
+            surface_num,
+            surface_pos,
+            refine_adr,
+            refine_num,
+            refine_pos,
+            mesh_ids,
+            xpos,
+            xquat,
+            refine,
+        ],
         outputs=[local],
         device=local.device,
     )

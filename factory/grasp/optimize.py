@@ -167,6 +167,9 @@ class GraspOptimizer:
         self._surf_adr = wp.array(top.surface_adr, dtype=int, device=d)
         self._surf_num = wp.array(top.surface_num, dtype=int, device=d)
         self._surf_pos = wp.array(top.surface_pos, dtype=wp.vec3, device=d)
+        self._refine_adr = wp.array(top.refine_adr, dtype=int, device=d)
+        self._refine_num = wp.array(top.refine_num, dtype=int, device=d)
+        self._refine_pos = wp.array(top.refine_pos, dtype=wp.vec3, device=d)
         npen = len(top.pen_radius)
         self._pen_body = wp.array(top.pen_bodyid, dtype=int, device=d)
         self._pen_pos = wp.array(top.pen_pos, dtype=wp.vec3, device=d)
@@ -338,16 +341,20 @@ class GraspOptimizer:
             self._contact_grad,
         )
 
-    def _refresh_fine(self) -> None:
+    def _refresh_fine(self, refine: bool) -> None:
         fine_points(
             self._contact_body1,
             self._surf_adr,
             self._surf_num,
             self._surf_pos,
+            self._refine_adr,
+            self._refine_num,
+            self._refine_pos,
             self._mesh,
             self.xpos,
             self.xquat,
             self._fine_local,
+            refine,
         )
 
     # -- the whole schedule ------------------------------------------------------------------
@@ -420,23 +427,24 @@ class GraspOptimizer:
             outputs=[self._target, self._target_normal],
             device=d,
         )
-        self._refresh_fine()
+        # the pre-grasp stage aims 1 cm off the surface: the nearest surface point will do
+        self._refresh_fine(refine=False)
         for k in range(o.n_pregrasp):
             if k % o.fine_interval == 0 and k > 0:
-                self._refresh_fine()
+                self._refresh_fine(refine=False)
             self._iterate(it, 1, o.dist_pregrasp, self._fine_local)
             it += 1
         wp.copy(self.pregrasp, self.qpos)
         for k in range(o.n_grasp):
             if k % o.fine_interval == 0:
-                self._refresh_fine()
+                self._refresh_fine(refine=True)
             self._iterate(it, 2, o.dist_grasp, self._fine_local)
             it += 1
         return self._finish()
 
     def _finish(self) -> GraspResult:
         o, B, m = self.options, self.ngrasp, self.ncontact
-        self._refresh_fine()
+        self._refresh_fine(refine=True)
         self._pose(self._fine_local)
         self._tape.reset()
         self._contact_grad.zero_()

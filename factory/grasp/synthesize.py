@@ -6,7 +6,7 @@ generator, screens them (the first `n_screen` coarse iterations, keeping the `1 
 of lowest force-closure energy per object), optimises all objects' remaining seeds
 together (B = nobject x seeds, one launch per energy term per iteration), splits the
 result back per object and keeps each object's `n_seeds` grasps of lowest final QP
-residual.
+residual plus `keep_travel` times their pre-grasp -> grasp finger travel.
 """
 
 from __future__ import annotations
@@ -106,8 +106,10 @@ def synthesize(
     result = opt.run(qpos0, _object_rows(objects, meshes, n), start=start)
     out = []
     for k in range(len(objects)):
-        qp = result.energy["qp"][k * n : (k + 1) * n]
-        keep = k * n + _best(qp, options.n_seeds)
+        rows = slice(k * n, (k + 1) * n)
+        travel = np.linalg.norm(result.grasp[rows, 7:] - result.pregrasp[rows, 7:], axis=1)
+        score = result.energy["qp"][rows] + options.keep_travel * travel
+        keep = k * n + _best(score, options.n_seeds)
         out.append(
             GraspResult(
                 pregrasp=result.pregrasp[keep],

@@ -34,6 +34,11 @@ class HandTopology:
         surface_adr: (m,) first entry of each contact link in the link surface point list.
         surface_num: (m,) number of surface points of each contact link.
         surface_pos: (nsurf, 3) points on the contact links' collision geoms, link frame, m.
+        refine_adr: (nsurf,) first entry of each surface point's neighbourhood in `refine_pos`.
+        refine_num: (nsurf,) number of points in that neighbourhood.
+        refine_pos: (nrefine, 3) dense points of the same link around each surface point,
+            link frame, m: where the fine contact is searched once its nearest surface point
+            is known.
         pen_bodyid: (npen,) body of each hand-object penetration probe.
         pen_pos: (npen, 3) probes in their body frame: the centres of the spheres of every
             link but the contact links (shrunk to their link's collision geoms), then the
@@ -51,6 +56,9 @@ class HandTopology:
     surface_adr: np.ndarray
     surface_num: np.ndarray
     surface_pos: np.ndarray
+    refine_adr: np.ndarray
+    refine_num: np.ndarray
+    refine_pos: np.ndarray
     pen_bodyid: np.ndarray
     pen_pos: np.ndarray
     pen_radius: np.ndarray
@@ -60,6 +68,11 @@ class HandTopology:
 # link's only hand-object penetration probes, so an object edge or corner can poke into a
 # flat pad between two of them by about half their spacing.
 _MAX_SURFACE = 192
+# Dense points per contact link, searched around the nearest of the `_MAX_SURFACE` to place
+# the fine contact within about a millimetre of the link's true nearest point: with the
+# 192 alone (5-6 mm apart on a LEAP fingertip) MuJoCo measured the fingertips 0.7 mm deeper
+# in the object than the optimiser did, on the recipe's grasps (RMS 1.0 mm).
+_DENSE_SURFACE = 8192
 
 
 def _collision_surface(model: HandModel, geom: int):
@@ -104,8 +117,8 @@ def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
     return cache[bodyid]
 
 
-def _link_surface_samples(model: HandModel, bodyid: int) -> np.ndarray:
-    """Return a link's collision-surface vertices and area-weighted samples, link frame."""
+def _link_surface_samples(model: HandModel, bodyid: int, count: int = 16 * _MAX_SURFACE) -> np.ndarray:
+    """Return a link's collision-surface vertices and `count` area-weighted samples, link frame."""
     import trimesh
 
     surfaces = [
@@ -116,8 +129,33 @@ def _link_surface_samples(model: HandModel, bodyid: int) -> np.ndarray:
     if not surfaces:
         return np.zeros((0, 3))
     union = trimesh.util.concatenate(surfaces)
-    samples, _ = trimesh.sample.sample_surface(union, 16 * _MAX_SURFACE, seed=0)
+    samples, _ = trimesh.sample.sample_surface(union, count, seed=0)
     return np.concatenate([union.vertices, samples])
+
+
+_NEIGHBOURHOODS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def link_neighbourhoods(model: HandModel, bodyid: int) -> list[np.ndarray]:
+    """Return, per surface point of a link, the dense link points around it, link frame.
+
+    A neighbourhood holds the dense samples within 1.5 times the surface points' median
+    spacing, so it overlaps its neighbours' and covers the gap to the next surface point.
+    Cached per model and link.
+    """
+    cache = _NEIGHBOURHOODS.setdefault(model, {})
+    if bodyid not in cache:
+        coarse = link_surface_points(model, bodyid)
+        dense = _link_surface_samples(model, bodyid, _DENSE_SURFACE)
+        if len(coarse) < 2:
+            cache[bodyid] = [dense for _ in coarse]
+        else:
+            gap = np.linalg.norm(coarse[:, None] - coarse[None], axis=-1)
+            np.fill_diagonal(gap, np.inf)
+            radius = 1.5 * float(np.median(gap.min(axis=1)))
+            near = np.linalg.norm(coarse[:, None] - dense[None], axis=-1) < radius
+            cache[bodyid] = [dense[row] for row in near]
+    return cache[bodyid]
 
 
 def _farthest_points(pts: np.ndarray, n: int) -> np.ndarray:
@@ -220,11 +258,16 @@ def hand_topology(
     rest = _rest_points(kin, model.init_qpos, model.sphere_bodyid, model.sphere_pos)
     pairs = collision_pairs(model.sphere_bodyid, model.body_parentid, rest, model.sphere_radius)
     adr, num, pos = [], [], []
+    refine_adr, refine_num, refine_pos = [], [], []
     for b in contact_bodyid:
         pts = link_surface_points(model, int(b))
         adr.append(len(pos))
         num.append(len(pts))
         pos.extend(pts)
+        for around in link_neighbourhoods(model, int(b)):
+            refine_adr.append(len(refine_pos))
+            refine_num.append(len(around))
+            refine_pos.extend(around)
     if not pos:
         raise ValueError("contact links have no collision geoms (expected mesh or primitive geoms)")
     surface_body = np.repeat(contact_bodyid, num)
@@ -240,6 +283,9 @@ def hand_topology(
         surface_adr=np.asarray(adr, np.int32),
         surface_num=np.asarray(num, np.int32),
         surface_pos=np.asarray(pos, np.float32),
+        refine_adr=np.asarray(refine_adr, np.int32),
+        refine_num=np.asarray(refine_num, np.int32),
+        refine_pos=np.asarray(refine_pos, np.float32).reshape(-1, 3),
         pen_bodyid=np.concatenate([model.sphere_bodyid[keep], surface_body]).astype(np.int32),
         pen_pos=np.concatenate([model.sphere_pos[keep], np.asarray(pos)]).astype(np.float32),
         pen_radius=np.concatenate([pen_sphere_radius[keep], np.zeros(len(pos))]).astype(np.float32),

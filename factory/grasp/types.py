@@ -44,6 +44,12 @@ class SynthesisOptions:
             (1 keeps every seed, as BODex). Measured on the quickstart objects, 32 seeds
             each: keeping the better half by QP residual validated 75% against 56% for all
             of them, at twice the optimiser work per kept grasp.
+        keep_travel: weight of the pre-grasp -> grasp finger travel (joint-space norm, rad)
+            added to the final QP residual when choosing the kept grasps. Grasps whose fingers
+            close less before they touch let the simulated hand bring them in together: on
+            60 recipe shards, among 64 optimised seeds each, the half with less travel held
+            71% against 51%; keeping 8 by residual + 0.1 x travel validated 84.1% against
+            82.4% by residual alone.
         screen: seeds drawn per optimised seed: `n_seeds x oversample x screen` seeds per
             object run the first `n_screen` coarse iterations and the `1 / screen` of lowest
             force-closure energy go on (1 screens nothing). A cheap way to start from more
@@ -94,8 +100,9 @@ class SynthesisOptions:
         jitter_roll_deg: roll jitter about the approach axis, degrees (+-).
         jitter_tilt_deg: jitter of the other two rotation axes, degrees (+-).
         squeeze_gain: wrench squeeze: joint displacement per unit of J^T F (normalised QP
-            force times metres), rad (1.5 held most quickstart grasps; 0.75 is too weak,
-            6 pushes the object out).
+            force times metres), rad. 2.25 held 86.5% of 472 kept LEAP grasps on recipe
+            shards against 83.9% at 1.5, 70.8% at 1.05 and 81.8% at 3; 6 pushes the object
+            out.
 
     """
 
@@ -103,6 +110,7 @@ class SynthesisOptions:
     squeeze: Literal["extrapolate", "wrench"] = "wrench"
     n_seeds: int = 20
     oversample: int = 1
+    keep_travel: float = 0.1
     screen: int = 1
     n_screen: int = 50
     mu: float = 0.1
@@ -138,7 +146,7 @@ class SynthesisOptions:
     jitter_dist: float = 0.03
     jitter_roll_deg: float = 180.0
     jitter_tilt_deg: float = 15.0
-    squeeze_gain: float = 1.5
+    squeeze_gain: float = 2.25
 
     def __post_init__(self):
         # messages name the field so the spec loader points at its line (no "key:" prefix)
@@ -167,6 +175,8 @@ class SynthesisOptions:
                 f"got n_screen {self.n_screen!r} and n_coarse {self.n_coarse!r} "
                 "(expected n_screen <= n_coarse: screening runs the first coarse iterations)"
             )
+        if not self.keep_travel >= 0.0:
+            raise ValueError(f"got {self.keep_travel!r} (expected keep_travel >= 0)")
         if not self.mu >= 0.0:
             raise ValueError(f"got {self.mu!r} (expected mu >= 0)")
         if not 0.0 <= self.f_min <= self.f_max:

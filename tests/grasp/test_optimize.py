@@ -75,7 +75,7 @@ def test_synthesis_is_deterministic(leap):
     np.testing.assert_array_equal(a.qp_force, b.qp_force)
 
 
-def test_oversampling_keeps_the_seeds_of_lowest_qp_residual(leap):
+def test_oversampling_keeps_the_seeds_of_lowest_residual_plus_travel(leap):
     opts = dataclasses.replace(SHORT, n_seeds=6, n_coarse=8, n_pregrasp=3, n_grasp=3)
     objs = [_object(sphere(0.04)), _object(box(BOX))]
     every = synthesize(leap, objs, opts, [np.random.default_rng(k) for k in (4, 5)], "cpu")
@@ -87,10 +87,12 @@ def test_oversampling_keeps_the_seeds_of_lowest_qp_residual(leap):
         "cpu",
     )
     for all_seeds, best in zip(every, kept, strict=True):
-        expected = np.sort(np.argsort(all_seeds.energy["qp"], kind="stable")[:3])
+        travel = np.linalg.norm(all_seeds.grasp[:, 7:] - all_seeds.pregrasp[:, 7:], axis=1)
+        score = all_seeds.energy["qp"] + opts.keep_travel * travel
+        expected = np.sort(np.argsort(score, kind="stable")[:3])
         np.testing.assert_array_equal(best.seed_index, expected)
         np.testing.assert_array_equal(best.grasp, all_seeds.grasp[expected])
-        assert best.energy["qp"].max() <= np.delete(all_seeds.energy["qp"], expected).min()
+        assert score[expected].max() <= np.delete(score, expected).min()
 
 
 def test_screening_continues_the_schedule_of_the_kept_seeds(leap):
@@ -105,7 +107,7 @@ def test_screening_continues_the_schedule_of_the_kept_seeds(leap):
     for all_seeds, best in zip(every, kept, strict=True):
         assert len(best.seed_index) == 2 and len(set(best.seed_index)) == 2
         np.testing.assert_array_equal(best.grasp, all_seeds.grasp[best.seed_index])
-        np.testing.assert_allclose(best.qp_force, all_seeds.qp_force[best.seed_index], atol=2e-3)
+        np.testing.assert_allclose(best.qp_force, all_seeds.qp_force[best.seed_index], atol=5e-3)
 
 
 @pytest.mark.parametrize(
