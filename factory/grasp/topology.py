@@ -117,7 +117,9 @@ def link_surface_points(model: HandModel, bodyid: int) -> np.ndarray:
     return cache[bodyid]
 
 
-def _link_surface_samples(model: HandModel, bodyid: int, count: int = 16 * _MAX_SURFACE) -> np.ndarray:
+def _link_surface_samples(
+    model: HandModel, bodyid: int, count: int = 16 * _MAX_SURFACE
+) -> np.ndarray:
     """Return a link's collision-surface vertices and `count` area-weighted samples, link frame."""
     import trimesh
 

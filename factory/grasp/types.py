@@ -40,16 +40,16 @@ class SynthesisOptions:
             2 q_grasp - q_pregrasp presses too hard and unevenly and ejects the object).
         n_seeds: grasps synthesised per object shard.
         oversample: seeds optimised per kept grasp: `n_seeds x oversample` seeds per object
-            are optimised and the `n_seeds` with the lowest final QP residual are kept
-            (1 keeps every seed, as BODex). Measured on the quickstart objects, 32 seeds
+            are optimised and the `n_seeds` of lowest final QP residual (plus
+            `keep_travel`, below) are kept (1 keeps every seed, as BODex). Measured on the quickstart objects, 32 seeds
             each: keeping the better half by QP residual validated 75% against 56% for all
             of them, at twice the optimiser work per kept grasp.
         keep_travel: weight of the pre-grasp -> grasp finger travel (joint-space norm, rad)
-            added to the final QP residual when choosing the kept grasps. Grasps whose fingers
-            close less before they touch let the simulated hand bring them in together: on
-            60 recipe shards, among 64 optimised seeds each, the half with less travel held
-            71% against 51%; keeping 8 by residual + 0.1 x travel validated 84.1% against
-            82.4% by residual alone.
+            added to the final QP residual when choosing the kept grasps. The protocol closes
+            the hand from the pre-grasp, and fingers that travel less arrive closer together: on
+            59 recipe shards, 64 optimised LEAP seeds each, among those below a residual of
+            0.1 the half with less travel held 72% against 53%; keeping 8 by residual + 0.1
+            x travel validated 83.9% against 82.4% by residual alone.
         screen: seeds drawn per optimised seed: `n_seeds x oversample x screen` seeds per
             object run the first `n_screen` coarse iterations and the `1 / screen` of lowest
             force-closure energy go on (1 screens nothing). A cheap way to start from more
@@ -100,9 +100,9 @@ class SynthesisOptions:
         jitter_roll_deg: roll jitter about the approach axis, degrees (+-).
         jitter_tilt_deg: jitter of the other two rotation axes, degrees (+-).
         squeeze_gain: wrench squeeze: joint displacement per unit of J^T F (normalised QP
-            force times metres), rad. 2.25 held 86.5% of 472 kept LEAP grasps on recipe
-            shards against 83.9% at 1.5, 70.8% at 1.05 and 81.8% at 3; 6 pushes the object
-            out.
+            force times metres), rad. On 59 recipe shards (472 kept LEAP grasps) 2.25 held
+            86.4% against 83.9% at 1.5 and 86.0% at 1.9; 3 and 1.05 held fewer than 1.5 (6
+            pushes the object out).
 
     """
 
