@@ -327,7 +327,7 @@ def fine_points(
     xpos: wp.array2d,
     xquat: wp.array2d,
     local: wp.array2d,
-    refine: bool = True,
+    refine: bool,
 ) -> None:
     """Refresh each contact's link-frame point: its link's point nearest the object.
 

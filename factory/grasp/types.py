@@ -41,15 +41,16 @@ class SynthesisOptions:
         n_seeds: grasps synthesised per object shard.
         oversample: seeds optimised per kept grasp: `n_seeds x oversample` seeds per object
             are optimised and the `n_seeds` of lowest final QP residual (plus
-            `keep_travel`, below) are kept (1 keeps every seed, as BODex). Measured on the quickstart objects, 32 seeds
-            each: keeping the better half by QP residual validated 75% against 56% for all
-            of them, at twice the optimiser work per kept grasp.
+            `keep_travel`, below) are kept (1 keeps every seed, as BODex). Measured on the
+            quickstart objects, 32 seeds each: keeping the better half by QP residual
+            validated 75% against 56% for all of them, at twice the optimiser work per
+            kept grasp.
         keep_travel: weight of the pre-grasp -> grasp finger travel (joint-space norm, rad)
-            added to the final QP residual when choosing the kept grasps. The protocol closes
-            the hand from the pre-grasp, and fingers that travel less arrive closer together: on
-            59 recipe shards, 64 optimised LEAP seeds each, among those below a residual of
-            0.1 the half with less travel held 72% against 53%; keeping 8 by residual + 0.1
-            x travel validated 83.9% against 82.4% by residual alone.
+            added to the final QP residual when choosing the kept grasps. The protocol
+            closes the hand from the pre-grasp, and fingers that travel less arrive closer
+            together: on 59 recipe shards, 64 optimised LEAP seeds each, among those below
+            a residual of 0.1 the half with less travel held 72% against 53%; keeping 8 by
+            residual + 0.1 x travel validated 83.9% against 82.4% by residual alone.
         screen: seeds drawn per optimised seed: `n_seeds x oversample x screen` seeds per
             object run the first `n_screen` coarse iterations and the `1 / screen` of lowest
             force-closure energy go on (1 screens nothing). A cheap way to start from more
