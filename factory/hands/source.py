@@ -70,14 +70,28 @@ def mjcf_mesh_files(mjcf: Path) -> list[Path]:
     return [base / mesh.attrib["file"] for mesh in root.iter("mesh") if "file" in mesh.attrib]
 
 
+def ordered_files(yaml_path: Path, mjcf: Path | None) -> tuple[Path, ...]:
+    """Return a pack's resolved files in an order that does not depend on where they lie.
+
+    The YAML, then the MJCF, then the meshes by their path relative to the MJCF. Shard keys
+    hash the files' contents in this order, so a sort by absolute path would change the
+    keys when a checkout moves past the folder its hand assets are installed in.
+    """
+    files = [yaml_path.resolve()]
+    if mjcf is not None:
+        mjcf = mjcf.resolve()
+        meshes = {f.resolve() for f in mjcf_mesh_files(mjcf) if f.is_file()} - {mjcf}
+        files += [mjcf, *sorted(meshes, key=lambda f: os.path.relpath(f, mjcf.parent))]
+    return tuple(dict.fromkeys(files))
+
+
 def pack_files(name_or_path: str | Path) -> tuple[Path, ...]:
-    """Return every file that defines a pack (YAML, MJCF, meshes), sorted, without loading it.
+    """Return every file that defines a pack (YAML, MJCF, meshes), without loading it.
 
     Malformed packs are reported by `load_hand`; here they contribute what can be found, so
     that planning still succeeds and the run reports the positioned error.
     """
     yaml_path = pack_path(name_or_path)
-    files = {yaml_path.resolve()}
     try:
         data = yaml.safe_load(yaml_path.read_text())
         value = data.get("mjcf") if isinstance(data, dict) else None
@@ -88,10 +102,7 @@ def pack_files(name_or_path: str | Path) -> tuple[Path, ...]:
                 **{k: value.get(k) for k in ("package", "wheel", "extract", "path")}
             )
         else:
-            return tuple(sorted(files))
-        mjcf = mjcf_path(source, yaml_path)
-        files.add(mjcf.resolve())
-        files.update(f.resolve() for f in mjcf_mesh_files(mjcf) if f.is_file())
+            return ordered_files(yaml_path, None)
+        return ordered_files(yaml_path, mjcf_path(source, yaml_path))
     except (OSError, yaml.YAMLError, ET.ParseError, FactoryError, TypeError):
-        pass
-    return tuple(sorted(files))
+        return ordered_files(yaml_path, None)

@@ -403,7 +403,7 @@ class HandPack:
         side: `right` or `left`.
         yaml_path: the pack YAML.
         mjcf_path: the vendor MJCF the pack annotates (never modified).
-        files: every file the pack loads (YAML, MJCF, meshes), sorted.
+        files: every file the pack loads: YAML, MJCF, then meshes by path relative to it.
         version: sha256 hex digest over those files' names and contents.
         joint_names: (njnt,) joint names in qpos order (MJCF order, locked joints removed).
         model: the extracted model.
