@@ -94,7 +94,7 @@ def test_root_from_palm_places_the_palm_frame(leap):
 def test_own_hand_from_a_folder_with_only_yaml_and_mjcf(pinch_dir):
     pack = load_hand(pinch_dir / "pinch.yaml")
     assert pack.name == "pinch"
-    assert pack.files == tuple(sorted([pinch_dir / "pinch.xml", pinch_dir / "pinch.yaml"]))
+    assert pack.files == (pinch_dir / "pinch.yaml", pinch_dir / "pinch.xml")
     assert pack.model.finger_names == ("left", "right")
     assert int(pack.model.keypoint_valid.sum()) == 9
     before = pack.version
