@@ -15,8 +15,9 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    # screen 2048 seeds, optimise 512, keep the 64 best; QP friction 0.3 (BODex 0.1, simulated 0.6)
-    with: {hand: leap, n_seeds: 64, screen: 4, oversample: 8, mu: 0.3}
+    # screen 2048 seeds, optimise 512, keep the 64 best; QP friction 0.3 (BODex 0.1, simulated 0.6);
+    # the grasp pose leaves fingertips 0.5 mm off the surface (BODex 0)
+    with: {hand: leap, n_seeds: 64, screen: 4, oversample: 8, mu: 0.3, dist_grasp: 0.0005}
     resources: {gpus: 1}
   - id: validate
     uses: validate

@@ -16,8 +16,9 @@ stages:
   - id: grasps
     uses: grasps
     needs: [objects]
-    # screen 512 seeds, optimise 128, keep the 16 best; QP friction 0.3 (BODex 0.1, simulated 0.6)
-    with: {hand: leap, n_seeds: 16, screen: 4, oversample: 8, mu: 0.3}
+    # screen 512 seeds, optimise 128, keep the 16 best; QP friction 0.3 (BODex 0.1, simulated 0.6);
+    # the grasp pose leaves fingertips 0.5 mm off the surface (BODex 0)
+    with: {hand: leap, n_seeds: 16, screen: 4, oversample: 8, mu: 0.3, dist_grasp: 0.0005}
   - id: validate
     uses: validate
     needs: [grasps, objects]
