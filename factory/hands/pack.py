@@ -26,7 +26,7 @@ from factory.hands.model import (
     with_contact_normals,
     with_spheres,
 )
-from factory.hands.source import mjcf_path, ordered_files, pack_path
+from factory.hands.source import mjcf_mesh_files, mjcf_path, ordered_files, pack_path
 from factory.hands.spheres import fit_spheres
 from factory.hands.surface import link_surfaces, surface_normals
 from factory.hands.types import HandModel, HandPack, HandSpec
@@ -265,7 +265,7 @@ def load_hand(name_or_path: str | Path) -> HandPack:
     surfaces = link_surfaces(model)
     model = _contact_normals(doc, spec, model, surfaces)
     model = _spheres(spec, model, surfaces)
-    files = ordered_files(yaml_path, mjcf)
+    files = ordered_files(yaml_path, mjcf, mjcf_mesh_files(mjcf))
     logger.debug("loaded hand %s from %s (%d files)", spec.name, yaml_path, len(files))
     return HandPack(
         name=spec.name,

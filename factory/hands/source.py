@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from pathlib import Path
 
 import yaml
@@ -70,7 +71,9 @@ def mjcf_mesh_files(mjcf: Path) -> list[Path]:
     return [base / mesh.attrib["file"] for mesh in root.iter("mesh") if "file" in mesh.attrib]
 
 
-def ordered_files(yaml_path: Path, mjcf: Path | None) -> tuple[Path, ...]:
+def ordered_files(
+    yaml_path: Path, mjcf: Path | None = None, meshes: Iterable[Path] = ()
+) -> tuple[Path, ...]:
     """Return a pack's resolved files in an order that does not depend on where they lie.
 
     The YAML, then the MJCF, then the meshes by their path relative to the MJCF. Shard keys
@@ -80,8 +83,8 @@ def ordered_files(yaml_path: Path, mjcf: Path | None) -> tuple[Path, ...]:
     files = [yaml_path.resolve()]
     if mjcf is not None:
         mjcf = mjcf.resolve()
-        meshes = {f.resolve() for f in mjcf_mesh_files(mjcf) if f.is_file()} - {mjcf}
-        files += [mjcf, *sorted(meshes, key=lambda f: os.path.relpath(f, mjcf.parent))]
+        rest = {f.resolve() for f in meshes} - {mjcf}
+        files += [mjcf, *sorted(rest, key=lambda f: os.path.relpath(f, mjcf.parent))]
     return tuple(dict.fromkeys(files))
 
 
@@ -92,17 +95,17 @@ def pack_files(name_or_path: str | Path) -> tuple[Path, ...]:
     that planning still succeeds and the run reports the positioned error.
     """
     yaml_path = pack_path(name_or_path)
+    mjcf, meshes = None, []
     try:
         data = yaml.safe_load(yaml_path.read_text())
         value = data.get("mjcf") if isinstance(data, dict) else None
         if isinstance(value, str):
-            source = MjcfSource(file=value)
+            mjcf = mjcf_path(MjcfSource(file=value), yaml_path)
         elif isinstance(value, dict):
-            source = MjcfSource(
-                **{k: value.get(k) for k in ("package", "wheel", "extract", "path")}
-            )
-        else:
-            return ordered_files(yaml_path, None)
-        return ordered_files(yaml_path, mjcf_path(source, yaml_path))
+            keys = ("package", "wheel", "extract", "path")
+            mjcf = mjcf_path(MjcfSource(**{k: value.get(k) for k in keys}), yaml_path)
+        if mjcf is not None:
+            meshes = [f for f in mjcf_mesh_files(mjcf) if f.is_file()]
     except (OSError, yaml.YAMLError, ET.ParseError, FactoryError, TypeError):
-        return ordered_files(yaml_path, None)
+        pass
+    return ordered_files(yaml_path, mjcf, meshes)
