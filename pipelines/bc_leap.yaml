@@ -34,7 +34,7 @@ stages:
   - id: trajectories
     uses: trajectories
     needs: [objects, grasps, validate]
-    with: {cameras: [], episodes_per_grasp: 4, start: above, cone_deg: 45.0}
+    with: {cameras: [], episodes_per_grasp: 4, grasp_choice: nearest, start: above, cone_deg: 45.0}
   - id: export
     uses: export
     needs: [trajectories, objects, grasps, validate]

@@ -75,6 +75,14 @@ class TrajectoriesParams:
             start (rest pose, table position and yaw) and operator (approach, speed,
             tremor, tracked hand noise): more episodes from fewer synthesised grasps.
             `max_episodes` counts episodes.
+        grasp_choice: which validated grasp an episode reaches for. `each`: every grasp
+            in turn (`episodes_per_grasp` each), whatever the start. `nearest` (needs
+            `start: above`): the shard's `episodes_per_grasp` x (validated grasps)
+            episodes each draw their start first, then reach for the grasp feasible in
+            that rest pose whose pre-grasp is turned least from the hand: which grasp is
+            taken is a function of where the hand starts, as it is for a person, so a
+            policy learning from the episodes meets one grasp per start instead of the
+            average of all of them.
         keep_failed: also write episodes whose lift failed (with their label).
         control_hz: control and recording rate, Hz.
         start: where the operator starts (`factory.teleop.operator.OperatorParams`):
@@ -131,6 +139,7 @@ class TrajectoriesParams:
     timestep: float = 0.002
     max_episodes: int = 0
     episodes_per_grasp: int = 1
+    grasp_choice: Literal["each", "nearest"] = "each"
     keep_failed: bool = False
     control_hz: float = 30.0
     start: Literal["approach", "above"] = "approach"
@@ -174,6 +183,12 @@ class TrajectoriesParams:
             )
         if self.start == "above" and self.scene != "tabletop":
             raise ValueError("start: 'above' needs scene: tabletop (the hand starts over a table)")
+        if self.grasp_choice not in ("each", "nearest"):
+            raise ValueError(
+                f"grasp_choice: got {self.grasp_choice!r} (expected 'each' or 'nearest')"
+            )
+        if self.grasp_choice == "nearest" and self.start != "above":
+            raise ValueError("grasp_choice: 'nearest' needs start: 'above' (the start comes first)")
         self.operator()
         self.dexpilot()
         self.record()
@@ -355,6 +370,7 @@ def _run_synthesize(shard, pack, upstream, params: TrajectoriesParams, ctx: RunC
             tabletop=_tabletop(obj, rests, params),
             limit=params.max_episodes,
             per_grasp=params.episodes_per_grasp,
+            choice=params.grasp_choice,
         )
     episodes = result.episodes
     entries = []

@@ -22,7 +22,7 @@ from factory.teleop.keypoints import (
     humanize,
     robot_keypoints,
 )
-from factory.teleop.operator import OperatorParams, OperatorTrack, Phase, operator_track
+from factory.teleop.operator import OperatorParams, Phase, operator_track
 from factory.teleop.rollout import Recording, lift_outcome, rollout, tactile_patches
 from factory.teleop.tabletop import (
     Placement,
@@ -135,6 +135,7 @@ def synthesize(
     tabletop: Tabletop | None = None,
     limit: int = 0,
     per_grasp: int = 1,
+    choice: str = "each",
 ) -> Synthesized:
     """Synthesise `per_grasp` episodes per grasp of one object.
 
@@ -159,52 +160,62 @@ def synthesize(
             table position and yaw on a table) and of the operator (approach, speed,
             tremor, tracked hand): more episodes from the same validated grasps. A grasp's
             episodes follow each other.
+        choice: which grasp an episode reaches for. `each`: every grasp in turn,
+            whatever the start. `nearest` (a table, `start: above`): the object's
+            `per_grasp` x B episodes each draw their start first (a rest pose some grasp
+            is feasible in, the hand above the object), then reach for the grasp,
+            feasible in that rest pose, whose pre-grasp orientation is nearest the
+            hand's: the operator turns the least, so which grasp is taken depends on
+            where the hand is, as it would for a person.
 
     Returns:
         The episodes and the grasps skipped on the table.
     """
     from factory.sim.scene import initial_qpos
 
+    if choice not in ("each", "nearest"):
+        raise ValueError(f"choice: got {choice!r} (expected 'each' or 'nearest')")
+    if choice == "nearest" and (tabletop is None or operator.start != "above"):
+        raise ValueError("choice: 'nearest' needs a table and start: 'above'")
     if len(grasp) == 0:
         return Synthesized([], [], [])
     model = pack.model
     hand = retarget_hand(model, name=pack.name)
-    source = np.repeat(np.arange(len(grasp)), per_grasp)  # episode -> its grasp
-    feasible = None
-    if tabletop is not None:  # feasibility depends on the grasp only: once per grasp
-        feasible = rest_feasibility(pack, pregrasp, grasp, squeeze, tabletop)[source]
-    pregrasp, grasp, squeeze, touching = (a[source] for a in (pregrasp, grasp, squeeze, touching))
-    starts = [np.asarray(obj.pose, dtype=np.float64)] * len(grasp)
-    placements: list[Placement | None] = [None] * len(grasp)
-    infeasible: list[int] = []
-    no_approach: list[int] = []
-    keep = np.arange(len(grasp))
+    source = np.repeat(np.arange(len(grasp)), per_grasp)  # episode -> its grasp (`each`)
+    feasible = None  # (B, npose): feasibility depends on the grasp only, once per grasp
     if tabletop is not None:
+        feasible = rest_feasibility(pack, pregrasp, grasp, squeeze, tabletop)
+    starts = [np.asarray(obj.pose, dtype=np.float64)] * len(source)
+    placements: list[Placement | None] = [None] * len(source)
+    keep = np.arange(len(source))
+    if tabletop is not None:
+        # `nearest` picks the grasp after the start: any rest pose some grasp suits
+        usable = feasible[source]
+        if choice == "nearest":
+            usable = np.broadcast_to(feasible.any(0), usable.shape)
         placements = draw_placements(
-            tabletop.rests, feasible, tabletop.table, tabletop.workspace, rng
+            tabletop.rests, usable, tabletop.table, tabletop.workspace, rng
         )
-        infeasible = [i for i, p in enumerate(placements) if p is None]
         keep = np.array([i for i, p in enumerate(placements) if p is not None], dtype=int)
         starts = [p.pose if p is not None else None for p in placements]
+    infeasible = sorted({int(source[i]) for i, p in enumerate(placements) if p is None})
     if limit:
         keep = keep[:limit]
-    world = {}  # grasp -> its pre-grasp, grasp and squeeze in the world
+    approach, tracks, no_approach = {}, {}, []
     for i in keep:
-        poses = [g[i : i + 1] for g in (pregrasp, grasp, squeeze)]
-        if placements[i] is not None:
-            rest = tabletop.rests[placements[i].rest_index]
-            poses = [to_world(placements[i], rest, p) for p in poses]
-        world[i] = [p[0] for p in poses]
-    approach = {i: palm_approach(model, world[i][0]) for i in keep}
-    tracks: dict[int, OperatorTrack] = {}
-    for i in keep:
-        track = _operator(pack, world[i], approach[i], operator, rng, tabletop, starts[i])
-        if track is None:
-            no_approach.append(int(i))
+        if choice == "each":
+            candidates = source[i : i + 1]
         else:
-            tracks[int(i)] = track
-    infeasible = sorted({int(source[i]) for i in infeasible})
-    no_approach = [int(source[i]) for i in no_approach]
+            candidates = np.flatnonzero(feasible[:, placements[i].rest_index])
+        poses = _in_world(placements[i], tabletop, (pregrasp, grasp, squeeze), candidates)
+        directions = [palm_approach(model, p[0]) for p in poses]
+        k, track = _operator(pack, poses, directions, operator, rng, tabletop, starts[i])
+        source[i] = candidates[k]
+        if track is None:
+            no_approach.append(int(source[i]))
+            continue
+        tracks[int(i)] = track
+        approach[i] = directions[k]
     if not tracks:
         return Synthesized([], infeasible, no_approach)
     order = sorted(tracks)
@@ -265,7 +276,7 @@ def synthesize(
             clearance=lowest,
             tolerance=0.02 if tabletop is None else tabletop.lift_tolerance,
         )
-        kind = grasp_type(names, touching[i], pack.spec.thumb)
+        kind = grasp_type(names, touching[source[i]], pack.spec.thumb)
         episodes.append(
             Episode(
                 grasp_index=int(source[i]),
@@ -302,17 +313,51 @@ def rest_feasibility(pack, pregrasp, grasp, squeeze, tabletop: Tabletop) -> np.n
     )
 
 
-def _operator(pack, poses, approach, operator, rng, tabletop, object_pose) -> OperatorTrack | None:
-    """Draw an operator track onto the grasp `poses` (world pre-grasp, grasp, squeeze).
+def _in_world(placement, tabletop, grasp_poses, candidates) -> list[list[np.ndarray]]:
+    """Return per candidate grasp its world [pre-grasp, grasp, squeeze] (7 + njnt,) each.
 
-    On a table the operator starts only where the whole reach keeps the hand clear of it
-    (the same sphere check as the grasps', on every step of the reach with its wider
-    fingers): a start is drawn again until the reach clears, at most `APPROACH_TRIES`
-    times. With `start: above` the start is drawn above the object at `object_pose`
-    (`hand_above`), as the closed-loop evaluation's are.
+    Args:
+        placement: the object's placement, None for a floating object (poses unchanged).
+        tabletop: the table (`Tabletop`), None when floating.
+        grasp_poses: (pre-grasp, grasp, squeeze), each (B, 7 + njnt), object frame.
+        candidates: (K,) grasp indices.
+    """
+    poses = [g[candidates] for g in grasp_poses]
+    if placement is not None:
+        rest = tabletop.rests[placement.rest_index]
+        poses = [to_world(placement, rest, p) for p in poses]
+    return [[p[k] for p in poses] for k in range(len(candidates))]
+
+
+def nearest_orientation(quat: np.ndarray, candidates: np.ndarray) -> int:
+    """Return the index of the candidate rotation (K, 4) nearest `quat` (4,), wxyz."""
+    return int(np.argmax(np.abs(candidates @ quat)))  # the smallest rotation angle between
+
+
+def _operator(pack, poses, approaches, operator, rng, tabletop, object_pose):
+    """Draw an operator track onto one of the candidate grasps `poses`.
+
+    Args:
+        pack: the hand pack.
+        poses: per candidate its world [pre-grasp, grasp, squeeze].
+        approaches: per candidate its world approach direction (3,).
+        operator: the operator's motion model.
+        rng: random generator.
+        tabletop: the table (`Tabletop`), None when floating.
+        object_pose: (7,) the object's start pose, world.
+
+    Returns:
+        (candidate index, its track), or (candidate index, None) when the reach found no
+        clear approach. Floating, or `start: approach`, the operator reaches for the
+        first candidate. On a table the operator starts only where the whole reach keeps
+        the hand clear of it (the same sphere check as the grasps', on every step of the
+        reach with its wider fingers): a start is drawn again until the reach clears, at
+        most `APPROACH_TRIES` times. With `start: above` the start is drawn above the
+        object at `object_pose` (`hand_above`), as the closed-loop evaluation's are, and
+        the operator reaches for the candidate whose pre-grasp is turned least from it.
     """
     if tabletop is None:
-        return operator_track(*poses, approach, operator, rng)
+        return 0, operator_track(*poses[0], approaches[0], operator, rng)
     from factory.geometry.rest import RestPose
     from factory.grasp.tabletop import table_clearance
 
@@ -321,6 +366,8 @@ def _operator(pack, poses, approach, operator, rng, tabletop, object_pose) -> Op
     if operator.start == "above":
         palm, palm_approach, _ = palm_frame(pack)
         centre = object_centre(object_pose, tabletop.vertices)
+        orientations = np.stack([p[0][3:7] for p in poses])
+    k = 0
     for _ in range(APPROACH_TRIES):
         start = None
         if operator.start == "above":
@@ -330,12 +377,13 @@ def _operator(pack, poses, approach, operator, rng, tabletop, object_pose) -> Op
             )  # fmt: skip
             if start is None:
                 continue
-        track = operator_track(*poses, approach, operator, rng, start=start)
+            k = nearest_orientation(start[1], orientations)
+        track = operator_track(*poses[k], approaches[k], operator, rng, start=start)
         reach = track.phase == Phase.APPROACH
         path = np.concatenate(
             [track.wrist_pos[reach], track.wrist_quat[reach], track.finger_q[reach]], axis=1
         )
         path[:, 2] -= tabletop.table.height
         if table_clearance(pack.model, path, path, path, flat, 0.0, distance=0.0).feasible.all():
-            return track
-    return None
+            return k, track
+    return k, None

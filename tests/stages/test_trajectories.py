@@ -17,12 +17,13 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 ARTIFACTS = Path(__file__).parents[1] / "artifacts" / "sim"
 
 
-def _upstream(root: Path, copies: int = 0, pillar: bool = False) -> Upstreams:
+def _upstream(root: Path, copies: int = 0, pillar: bool = False, turned: bool = False) -> Upstreams:
     """One box shard with the golden LEAP grasp, validated, and a failed copy of it; with
     `copies`, that many validated copies of it instead. With `pillar`, the box is the top
     of a 15 cm pillar: the golden grasp holds it from above, which a table allows only
     with the pillar standing (on a table the bare 5 cm box leaves no room for the
-    LEAP hand's fingers)."""
+    LEAP hand's fingers). With `turned`, copy k is turned k quarter turns about the
+    pillar's axis: as good a grasp of the square pillar, from another side."""
     import trimesh
 
     with np.load(ARTIFACTS / "leap_box_grasp.npz") as z:
@@ -41,11 +42,11 @@ def _upstream(root: Path, copies: int = 0, pillar: bool = False) -> Upstreams:
     (obj / "object.json").write_text(json.dumps(record))
     (root / "grasps" / name).mkdir(parents=True)
     ngrasp = copies or 2
-    np.savez(
-        root / "grasps" / name / "grasps.npz",
-        **{k: np.repeat(golden[k], ngrasp, axis=0) for k in ("pregrasp", "grasp", "squeeze")},
-        joint_names=golden["joint_names"],
-    )
+    poses = {k: np.repeat(golden[k], ngrasp, axis=0) for k in ("pregrasp", "grasp", "squeeze")}
+    if turned:
+        for pose in poses.values():
+            _quarter_turns(pose)
+    np.savez(root / "grasps" / name / "grasps.npz", **poses, joint_names=golden["joint_names"])
     (root / "validate" / name).mkdir(parents=True)
     np.savez(
         root / "validate" / name / "validation.npz",
@@ -62,6 +63,16 @@ def _upstream(root: Path, copies: int = 0, pillar: bool = False) -> Upstreams:
             )
         ]
     )
+
+
+def _quarter_turns(poses: np.ndarray) -> None:
+    """Turn hand pose k of `poses` (B, 7 + njnt) by k quarter turns about z, in place."""
+    from factory.geometry.rotations import quat_from_axis_angle, quat_mul, quat_to_mat
+
+    for k, pose in enumerate(poses):
+        turn = quat_from_axis_angle(np.array([0.0, 0, 1]), k * np.pi / 2)
+        pose[:3] = quat_to_mat(turn) @ pose[:3]
+        pose[3:7] = quat_mul(turn, pose[3:7])
 
 
 def test_validated_grasp_becomes_a_recorded_lift_episode(tmp_path, stage_context):
@@ -194,8 +205,8 @@ def test_a_hand_other_than_the_grasps_is_refused(tmp_path):
     )
 
 
-def _tabletop_run(root: Path, stage_context, copies: int = 1, **params):
-    upstream = _upstream(root, copies=copies, pillar=True)
+def _tabletop_run(root: Path, stage_context, copies: int = 1, turned: bool = False, **params):
+    upstream = _upstream(root, copies=copies, pillar=True, turned=turned)
     params = TrajectoriesParams(
         **{"cameras": ("front", "wrist"), "image_size": (48, 48), "keep_failed": True, **params}
     )
@@ -321,6 +332,36 @@ def test_an_operator_starting_above_the_object_turns_the_hand_and_lifts(tmp_path
         palm_world = root[:3] + quat_to_mat(root[3:7]) @ palm
         # The pillar's centre of vertices is 2 box sizes below its top box's origin.
         assert palm_world[2] > box[2] and 0.05 < np.linalg.norm(palm_world - box[:3]) < 0.25
+
+
+def test_nearest_grasp_choice_reaches_for_the_grasp_turned_least_from_the_start(
+    tmp_path, stage_context
+):
+    """`grasp_choice: nearest`: of four grasps of the square pillar a quarter turn apart,
+    each episode reaches for the one whose pre-grasp is turned least from its start, and
+    different starts take different grasps."""
+    from factory.geometry.rotations import quat_from_axis_angle, quat_mul
+
+    _, _, out = _tabletop_run(
+        tmp_path, stage_context, copies=4, turned=True, cameras=(), start="above",
+        cone_deg=45.0, grasp_choice="nearest",
+    )  # fmt: skip
+    listing = json.loads((out / "episodes.json").read_text())
+    assert listing["attempted"] == 4
+    taken = set()
+    for entry in listing["episodes"]:
+        taken.add(entry["grasp_id"])
+        start = np.array(entry["init_qpos"][3:7])
+        with np.load(out / "episodes" / f"{entry['index']:04d}.npz") as z:
+            pregrasp = z["action"][np.argmax(z["phase"] == 1), 3:7]  # the closing's first
+        # the pillar stands: its axis is the world's z, and the other grasps' pre-grasps
+        # are this one turned by quarter turns about it
+        others = [
+            quat_mul(quat_from_axis_angle(np.array([0.0, 0, 1]), k * np.pi / 2), pregrasp)
+            for k in (1, 2, 3)
+        ]
+        assert abs(start @ pregrasp) >= max(abs(start @ q) for q in others) - 1e-6
+    assert len(taken) > 1
 
 
 def test_tabletop_counts_a_grasp_the_table_forbids(tmp_path, stage_context):
