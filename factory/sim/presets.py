@@ -10,7 +10,11 @@ It builds the peer's scene (`peer_model`: the free joint and the weld on a massl
 body, the hand under it as the peer's XML places it, the peer's exclusions and ctrl
 limits; the peer's gains come from each pack's `actuator_gains.dexgraspbench`) and pins the
 MuJoCo options the peer leaves at their default to MuJoCo 3.3.3's values: `ccd_iterations`
-50 (35 in 4.x) and constraint islands off (on by default since 3.3.6).
+50 (35 in 4.x) and constraint islands off (on by default since 3.3.6). The object's convex
+pieces enter the scene in the order given; the peer's enter in `os.listdir` order, which its
+file system decides, and the noslip solver visits contacts in geom order, so on a
+many-piece object a grasp on the threshold follows that order: reproducing a peer run needs
+the pieces in the order the peer's machine listed them.
 
 `factory` is ours: the same physics, the sign-safe `2 acos(|w|)` angle check (a rotation
 and its double cover `-q` read the same), a contact gate (at the grasp pose the thumb

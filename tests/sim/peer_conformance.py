@@ -3,12 +3,14 @@
 The fixture (`tests/artifacts/conformance/dexgraspbench/`, README there) holds the peer
 evaluator's inputs and verdicts per grasp. Its inputs are mapped back to our qpos through
 the inverse of the export mapping (the pack's `export`), its objects are scaled as the peer
-scales them, and the grasps are validated object by object.
+scales them, their convex pieces in the order the peer reads them, and the grasps are
+validated object by object.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -57,14 +59,29 @@ def _write_scaled(src: Path, dst: Path, scale: float) -> None:
     dst.write_text("\n".join(lines) + "\n")
 
 
+def peer_piece_files(name: str) -> list[Path]:
+    """Return a fixture object's convex pieces in the order the peer's scene adds them.
+
+    The peer's `_add_object` walks `os.listdir` of `urdf/meshes` unsorted, so the file
+    system decides the order of the object's geoms, hence of its contacts, which the
+    noslip solver (two Gauss-Seidel sweeps) visits in turn: with the pieces sorted instead,
+    Shadow banana #1 holds at 13.7 degrees where the peer reads 16.3 and fails it.
+    """
+    folder = FIXTURE / "objects" / name / "urdf" / "meshes"
+    return [folder / f for f in os.listdir(folder) if f.endswith(".obj")]
+
+
 def scaled_object(name: str, scale: float, work: Path):
-    """Return a fixture object scaled as the peer scales it, its pieces written under `work`."""
+    """Return a fixture object scaled as the peer scales it, its pieces written under `work`.
+
+    The pieces keep the peer's order (`peer_piece_files`).
+    """
     from factory.sim import SimObject
 
     folder = work / f"{name}@{scale:.3f}"
     folder.mkdir(parents=True, exist_ok=True)
     pieces = []
-    for src in sorted((FIXTURE / "objects" / name / "urdf" / "meshes").glob("*.obj")):
+    for src in peer_piece_files(name):
         dst = folder / src.name
         if not dst.exists():
             _write_scaled(src, dst, scale)

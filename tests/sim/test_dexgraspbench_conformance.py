@@ -28,7 +28,8 @@ def test_conformance_subset(hand, tmp_path, peer_conformance):
         hand, tmp_path, per_object=2, objects=("banana", "box_000", "cylinder_000", "mug")
     )
     assert len(c.ids) == 8
-    # one of Shadow's 96 (banana #1, 16.3 deg against our 13.7 deg) sits on the 15 deg line
+    # Shadow banana #1 (16.3 deg) sits on the 15 deg line: it agrees only with the banana's
+    # pieces in the order the peer reads them, which the file system decides
     assert np.sum(c.peer_success == c.ours_success) >= 7, list(
         c.ids[c.peer_success != c.ours_success]
     )
