@@ -10,7 +10,6 @@ validated object by object.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,15 +59,17 @@ def _write_scaled(src: Path, dst: Path, scale: float) -> None:
 
 
 def peer_piece_files(name: str) -> list[Path]:
-    """Return a fixture object's convex pieces in the order the peer's scene adds them.
+    """Return a fixture object's convex pieces in the order the peer's scene added them.
 
-    The peer's `_add_object` walks `os.listdir` of `urdf/meshes` unsorted, so the file
-    system decides the order of the object's geoms, hence of its contacts, which the
+    The peer's `_add_object` walks `os.listdir` of `urdf/meshes` unsorted, so its file
+    system decided the order of the object's geoms, hence of its contacts, which the
     noslip solver (two Gauss-Seidel sweeps) visits in turn: with the pieces sorted instead,
-    Shadow banana #1 holds at 13.7 degrees where the peer reads 16.3 and fails it.
+    Shadow banana #1 holds at 13.7 degrees where the peer reads 16.3 and fails it. The
+    fixture's `piece_order.json` records that order (the one that reproduces every peer
+    displacement to 4 um), so no file system here decides it.
     """
-    folder = FIXTURE / "objects" / name / "urdf" / "meshes"
-    return [folder / f for f in os.listdir(folder) if f.endswith(".obj")]
+    order = json.loads((FIXTURE / "piece_order.json").read_text())[name]
+    return [FIXTURE / "objects" / name / "urdf" / "meshes" / f for f in order]
 
 
 def scaled_object(name: str, scale: float, work: Path):

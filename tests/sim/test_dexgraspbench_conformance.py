@@ -28,20 +28,16 @@ def test_conformance_subset(hand, tmp_path, peer_conformance):
         hand, tmp_path, per_object=2, objects=("banana", "box_000", "cylinder_000", "mug")
     )
     assert len(c.ids) == 8
-    # Shadow banana #1 (16.3 deg) sits on the 15 deg line: it agrees only with the banana's
-    # pieces in the order the peer reads them, which the file system decides
-    assert np.sum(c.peer_success == c.ours_success) >= 7, list(
-        c.ids[c.peer_success != c.ours_success]
-    )
+    assert (c.peer_success == c.ours_success).all(), list(c.ids[c.peer_success != c.ours_success])
     _check_displacements(c)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("hand", HANDS)
 def test_conformance_full(hand, tmp_path, peer_conformance):
-    """All 96 grasps: >= 98% the same verdict, SSR within one grasp of the peer's."""
+    """All 96 grasps: >= 98% the same verdict, SSR within one point of the peer's."""
     c = peer_conformance.compare(hand, tmp_path)
     assert len(c.ids) == 96
     assert c.agreement >= 0.98, list(c.ids[c.peer_success != c.ours_success])
-    assert abs(int(c.ours_success.sum()) - int(c.peer_success.sum())) <= 1
+    assert abs(c.ours_success.mean() - c.peer_success.mean()) <= 0.01  # one grasp is 1.04
     _check_displacements(c)
