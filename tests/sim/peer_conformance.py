@@ -3,7 +3,8 @@
 The fixture (`tests/artifacts/conformance/dexgraspbench/`, README there) holds the peer
 evaluator's inputs and verdicts per grasp. Its inputs are mapped back to our qpos through
 the inverse of the export mapping (the pack's `export`), its objects are scaled as the peer
-scales them, and the grasps are validated object by object.
+scales them, their convex pieces in the order the peer reads them, and the grasps are
+validated object by object.
 """
 
 from __future__ import annotations
@@ -57,14 +58,31 @@ def _write_scaled(src: Path, dst: Path, scale: float) -> None:
     dst.write_text("\n".join(lines) + "\n")
 
 
+def peer_piece_files(name: str) -> list[Path]:
+    """Return a fixture object's convex pieces in the order the peer's scene added them.
+
+    The peer's `_add_object` walks `os.listdir` of `urdf/meshes` unsorted, so its file
+    system decided the order of the object's geoms, hence of its contacts, which the
+    noslip solver (two Gauss-Seidel sweeps) visits in turn: with the pieces sorted instead,
+    Shadow banana #1 holds at 13.7 degrees where the peer reads 16.3 and fails it. The
+    fixture's `piece_order.json` records that order (the one that reproduces every peer
+    displacement to 4 um), so no file system here decides it.
+    """
+    order = json.loads((FIXTURE / "piece_order.json").read_text())[name]
+    return [FIXTURE / "objects" / name / "urdf" / "meshes" / f for f in order]
+
+
 def scaled_object(name: str, scale: float, work: Path):
-    """Return a fixture object scaled as the peer scales it, its pieces written under `work`."""
+    """Return a fixture object scaled as the peer scales it, its pieces written under `work`.
+
+    The pieces keep the peer's order (`peer_piece_files`).
+    """
     from factory.sim import SimObject
 
     folder = work / f"{name}@{scale:.3f}"
     folder.mkdir(parents=True, exist_ok=True)
     pieces = []
-    for src in sorted((FIXTURE / "objects" / name / "urdf" / "meshes").glob("*.obj")):
+    for src in peer_piece_files(name):
         dst = folder / src.name
         if not dst.exists():
             _write_scaled(src, dst, scale)
