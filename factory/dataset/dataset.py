@@ -165,6 +165,7 @@ class Dataset:
         normalize: bool = True,
         success_only: bool = False,
         cache_root: Path | None = None,
+        first_step: bool = False,
     ) -> WindowDataset:
         """Return a torch `Dataset` of windows (K history steps, H future actions).
 
@@ -177,6 +178,7 @@ class Dataset:
             normalize: normalise with the stored statistics.
             success_only: only episodes whose rollout succeeded (filtered behaviour cloning).
             cache_root: where the decoded cache lives (default `$DEXFACTORY_CACHE`).
+            first_step: windows start with the episode's first observation (K + 1 steps).
 
         """
         from factory.dataset.torch_dataset import DEFAULT_OBS, WindowDataset
@@ -192,6 +194,7 @@ class Dataset:
             horizon=horizon,
             normalize=normalize,
             tasks=[e.task for e in self.episodes],
+            first_step=first_step,
         )
 
 

@@ -1,7 +1,8 @@
 """A torch `Dataset` of training windows over the decoded cache, with LeRobot's batch keys.
 
 Each item is anchored at one step `s` of one episode and holds `history` (K) steps of
-observations ending at `s` and `horizon` (H) actions starting at `s`. Near an episode's
+observations ending at `s` (after the episode's first step, with `first_step`) and
+`horizon` (H) actions starting at `s`. Near an episode's
 start the history repeats the first step; near its end the actions repeat the last one
 and `action_is_pad` marks them, as LeRobot's `delta_timestamps` windows do. Keys follow
 LeRobot (`factory.dataset.features`): `observation.state`, `observation.tactile`,
@@ -54,7 +55,7 @@ class WindowDataset(torch.utils.data.Dataset):
     """Windows of K observation steps and H future actions, one per step of each episode.
 
     Items are dicts (LeRobot's keys, `factory.dataset.features`):
-        `observation.state` etc.: (K, ...) float32, normalised;
+        `observation.state` etc.: (K, ...) float32, normalised (K + 1 with `first_step`);
         `observation.images.<cam>`: (K, 3, h, w) float32 in [0, 1];
         `action`: (H, na) float32, normalised;
         `action_is_pad`: (H,) bool, True past the episode's end;
@@ -75,6 +76,7 @@ class WindowDataset(torch.utils.data.Dataset):
         horizon: int = 16,
         normalize: bool = True,
         tasks: Sequence[str] = (),
+        first_step: bool = False,
     ):
         """Index the windows.
 
@@ -87,6 +89,8 @@ class WindowDataset(torch.utils.data.Dataset):
             horizon: H, future actions per window (>= 1).
             normalize: apply `(x - mean) / std` to float keys with statistics.
             tasks: instruction per dataset episode index (default: empty strings).
+            first_step: each window's observations start with the episode's first step
+                (K + 1 steps in all).
 
         Raises:
             ValueError: K or H < 1, or a key the cache does not hold.
@@ -117,6 +121,7 @@ class WindowDataset(torch.utils.data.Dataset):
         self._last = np.repeat(ends - 1, lengths)  # (nwindow,)
         self._episode = np.repeat(cache.episodes[position], lengths)
         self._hist = np.arange(-history + 1, 1)  # (K,)
+        self._first_step = first_step
         self._future = np.arange(horizon)  # (H,)
         self._scale: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for key in (*self.obs_keys, topics.ACTION_KEY):
@@ -145,6 +150,8 @@ class WindowDataset(torch.utils.data.Dataset):
         i = np.asarray(indices, np.int64)
         anchor, start, last = self._anchor[i], self._start[i], self._last[i]  # (B,)
         hist = np.maximum(anchor[:, None] + self._hist, start[:, None])  # (B, K)
+        if self._first_step:
+            hist = np.concatenate([start[:, None], hist], axis=1)  # (B, K + 1)
         future = anchor[:, None] + self._future  # (B, H)
         pad = future > last[:, None]  # (B, H)
         future = np.minimum(future, last[:, None])

@@ -64,6 +64,7 @@ def fit(
         horizon=policy_config.horizon,
         normalize=False,
         success_only=success_only,
+        first_step=policy_config.first_step,
     )
     if len(windows) == 0:
         which = "successful " if success_only else ""

@@ -73,7 +73,7 @@ def synthetic_data(folder):
     )
     floor = float(np.mean(NOISE**2 / scales["action"][1] ** 2))
 
-    def windows(history: int = 5, horizon: int = 16):
+    def windows(history: int = 5, horizon: int = 16, first_step: bool = False):
         return WindowDataset(
             cache,
             stats,
@@ -81,6 +81,7 @@ def synthetic_data(folder):
             history=history,
             horizon=horizon,
             normalize=False,
+            first_step=first_step,
         )
 
     return windows, spec, floor

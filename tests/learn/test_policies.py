@@ -45,6 +45,21 @@ def test_history_repeats_the_first_step_until_k_are_seen():
     assert history.add(b)["x"].tolist() == [[[1.0], [1.0], [2.0]]]
 
 
+def test_windows_with_the_first_step_are_the_same_in_training_and_in_closed_loop(synthetic):
+    """`first_step`: the closed loop's history holds the episode's first observation before
+    its K latest, exactly as the training window of the same step does."""
+    from factory.dataset.torch_dataset import WindowDataset, as_feature
+
+    cache = synthetic[0]().cache
+    windows = WindowDataset(cache, {}, obs_keys=("t",), history=3, horizon=2, first_step=True)
+    t = cache.arrays["t"]  # (T,) the one step array that changes every step
+    history = History(3, first_step=True)
+    for step in range(6):  # the first episode's first steps: windows 0..5
+        online = history.add({"t": as_feature(t[step : step + 1])})["t"][0]
+        assert torch.equal(online, windows[step]["observation.t"])
+    assert online.tolist() == as_feature(t[[0, 3, 4, 5]]).tolist()  # first, then the K latest
+
+
 def test_bc_reads_a_camera_and_tactile_and_predicts_a_chunk():
     spec = FeatureSpec(
         shapes={

@@ -74,21 +74,32 @@ def make_executor(chunk_execution: str, n_action_steps: int, coeff: float):
 
 
 class History:
-    """The last K steps of each observation key, the first step repeated until K are seen."""
+    """The last K steps of each observation key, the first step repeated until K are seen.
 
-    def __init__(self, k: int):
+    With `first_step`, each window also starts with the episode's first step (K + 1 steps),
+    as the training windows of such a policy do.
+    """
+
+    def __init__(self, k: int, first_step: bool = False):
         self.k = k
+        self.first_step = first_step
         self._steps: dict[str, deque[torch.Tensor]] = {}
+        self._first: dict[str, torch.Tensor] = {}
 
     def reset(self) -> None:
         """Forget every step."""
         self._steps.clear()
+        self._first.clear()
 
     def add(self, observation: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """Add one step's (B, ...) observations; return the (B, K, ...) window ending at it."""
+        """Add one step's (B, ...) observations; return the (B, window, ...) window ending at it."""
         for key, value in observation.items():
             steps = self._steps.get(key)
             if steps is None:
                 steps = self._steps[key] = deque([value] * self.k, maxlen=self.k)
+                self._first[key] = value
             steps.append(value)
-        return {key: torch.stack(tuple(steps), dim=1) for key, steps in self._steps.items()}
+        window = {key: torch.stack(tuple(steps), dim=1) for key, steps in self._steps.items()}
+        if self.first_step:
+            window = {k: torch.cat([self._first[k][:, None], w], dim=1) for k, w in window.items()}
+        return window

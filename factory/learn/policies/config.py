@@ -22,6 +22,11 @@ class PolicyConfig:
 
     Args:
         history: K, observation steps the policy sees (the latest last).
+        first_step: the window also holds the episode's first observation, before the K
+            latest: where the episode began (the object at rest, the hand's start), which
+            a rig has seen too. Without it, a hand holding an object up cannot tell how
+            far it has lifted it: the heights of the object and the hand above the table
+            depend on the object's size, which the latest steps do not show.
         horizon: H, actions per predicted chunk.
         chunk_execution: `open_loop` (run `n_action_steps` of a chunk, then predict again)
             or `ensemble` (predict every step and average the overlapping chunks' actions
@@ -34,6 +39,7 @@ class PolicyConfig:
 
     # Data.
     history: int = 1
+    first_step: bool = False
     horizon: int = 16
     # Inference.
     chunk_execution: Literal["open_loop", "ensemble"] = "open_loop"
@@ -55,6 +61,11 @@ class PolicyConfig:
                 f"n_action_steps: got {self.n_action_steps} for horizon {self.horizon} "
                 "(expected 1 <= n_action_steps <= horizon)"
             )
+
+    @property
+    def window(self) -> int:
+        """Observation steps per window: K, and the episode's first step if it is kept."""
+        return self.history + int(self.first_step)
 
     @property
     def obs_keys(self) -> tuple[str, ...]:

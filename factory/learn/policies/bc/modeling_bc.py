@@ -102,7 +102,7 @@ class BCPolicy(Policy):
             self.image = ImageEncoder(config.image_dim)
             per_step += config.image_dim
         self.action_dim = spec.shapes[features.ACTION][0] + grow  # the network's output
-        widths = (config.history * per_step, *config.hidden_dims)
+        widths = (config.window * per_step, *config.hidden_dims)
         layers: list[nn.Module] = []
         for a, b in zip(widths[:-1], widths[1:], strict=True):
             layers += [nn.Linear(a, b), nn.ReLU()]
@@ -110,7 +110,7 @@ class BCPolicy(Policy):
                 layers.append(nn.Dropout(config.dropout))
         layers.append(nn.Linear(widths[-1], config.horizon * self.action_dim))
         self.mlp = nn.Sequential(*layers)
-        self._history = History(config.history)
+        self._history = History(config.history, config.first_step)
         self._executor = make_executor(
             config.chunk_execution, config.n_action_steps, config.ensemble_coeff
         )
