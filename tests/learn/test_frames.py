@@ -15,7 +15,6 @@ from factory.learn.policies.frames import (
     mat_to_6d,
     mat_to_quat,
     quat_to_mat,
-    rotvec_to_mat,
     table_frame,
 )
 from factory.learn.policies.pretrained import FeatureSpec
@@ -60,52 +59,6 @@ def test_matrices_quaternions_and_6d_round_trip_exactly():
     sign = torch.sign((back * quat).sum(-1, keepdim=True))
     torch.testing.assert_close(back * sign, quat)  # the same rotation (q and -q), 180 deg ones too
     torch.testing.assert_close(mat_from_6d(mat_to_6d(mat)), mat)
-
-
-def test_a_rotation_vector_turns_by_its_length_about_its_axis():
-    from factory.geometry.rotations import quat_from_axis_angle
-
-    g = torch.Generator().manual_seed(1)
-    rotvec = torch.randn(16, 3, generator=g, dtype=torch.float64)
-    angle = rotvec.norm(dim=-1).numpy()
-    expected = np.stack(
-        [quat_from_axis_angle(v / a, a) for v, a in zip(rotvec.numpy(), angle, strict=True)]
-    )
-    torch.testing.assert_close(rotvec_to_mat(rotvec), quat_to_mat(torch.from_numpy(expected)))
-    torch.testing.assert_close(
-        rotvec_to_mat(torch.zeros(3, dtype=torch.float64)), torch.eye(3).double()
-    )
-
-
-def test_root_noise_moves_only_the_observed_hand_root():
-    """`root_noise`: each window's hand root is moved and turned by about the set std, the
-    same over its steps; joints, targets and the object stay as recorded."""
-    spec = FeatureSpec(
-        shapes={"observation.state": (7 + NJOINT,), "observation.environment_state": (7,),
-                "action": (7 + NJOINT,)},
-        mean={k: np.zeros(7 + NJOINT, np.float32) for k in ("observation.state", "action")},
-        std={k: np.ones(7 + NJOINT, np.float32) for k in ("observation.state", "action")},
-        fps=30.0,
-    )  # fmt: skip
-    config = BCConfig(history=2, horizon=2, n_action_steps=1, use_tactile=False,
-                      root_noise=0.01, root_noise_deg=5.0, hidden_dims=(8,))  # fmt: skip
-    policy = make_policy(config, spec)
-    g = torch.Generator().manual_seed(2)
-    state = torch.cat(
-        [torch.randn(512, 1, 3, generator=g, dtype=torch.float64), _quats(512, g)[:, None],
-         torch.randn(512, 1, NJOINT, generator=g, dtype=torch.float64)], -1
-    ).expand(512, 2, 7 + NJOINT)  # fmt: skip
-    batch = {"observation.state": state, "action": torch.zeros(512, 2, 7 + NJOINT).double()}
-    torch.manual_seed(0)
-    moved = policy._jitter(batch)
-    assert moved["action"] is batch["action"]
-    torch.testing.assert_close(moved["observation.state"][..., 7:], state[..., 7:])
-    shift = moved["observation.state"][..., :3] - state[..., :3]
-    torch.testing.assert_close(shift[:, 0], shift[:, 1])  # one offset per window
-    assert 0.008 < float(shift.std()) < 0.012
-    dot = (moved["observation.state"][..., 3:7] * state[..., 3:7]).sum(-1).abs().clamp(max=1)
-    turn = torch.rad2deg(2 * torch.acos(dot))  # the angle of a 3-axis Gaussian, 5 deg each
-    assert 6.0 < float(turn.mean()) < 10.0
 
 
 def test_world_object_world_is_the_identity():

@@ -66,18 +66,6 @@ def mat_to_quat(mat: torch.Tensor) -> torch.Tensor:
     return F.normalize(candidates.gather(-2, best).squeeze(-2), dim=-1)
 
 
-def rotvec_to_mat(rotvec: torch.Tensor) -> torch.Tensor:
-    """Return rotation matrices (..., 3, 3) of rotation vectors (..., 3), rad (Rodrigues)."""
-    angle = rotvec.norm(dim=-1, keepdim=True)[..., None]  # (..., 1, 1)
-    x, y, z = (rotvec / angle[..., 0].clamp(min=1e-12)).unbind(-1)
-    zero = torch.zeros_like(x)
-    cross = torch.stack(
-        [torch.stack(r, dim=-1) for r in ((zero, -z, y), (z, zero, -x), (-y, x, zero))], dim=-2
-    )  # (..., 3, 3), the unit axis' cross-product matrix
-    eye = torch.eye(3, dtype=rotvec.dtype).expand_as(cross)
-    return eye + torch.sin(angle) * cross + (1 - torch.cos(angle)) * (cross @ cross)
-
-
 def mat_to_6d(mat: torch.Tensor) -> torch.Tensor:
     """Return the first two columns (..., 6) of rotation matrices (..., 3, 3)."""
     return torch.cat([mat[..., :, 0], mat[..., :, 1]], dim=-1)

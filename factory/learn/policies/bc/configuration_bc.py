@@ -50,13 +50,6 @@ class BCConfig(PolicyConfig):
             from the latest hand root position (scaled by `relative_scale`) instead of
             world positions.
         relative_scale: the offsets' normalisation scale, m.
-        root_noise: training only: std of a random offset, per window and axis, added to
-            the observed hand root positions while the targets stay the recorded ones, m.
-            The network then meets hands off the recorded path and learns to steer back
-            onto it, which a closed loop that drifts needs (noise on the states, as DART
-            injects it into the demonstrations).
-        root_noise_deg: training only: std per axis of a random turn of the observed hand
-            root orientations, deg.
     """
 
     history: int = 5
@@ -77,8 +70,6 @@ class BCConfig(PolicyConfig):
     frame_scale: float = 0.1
     relative_wrist: bool = False
     relative_scale: float = 0.05
-    root_noise: float = 0.0
-    root_noise_deg: float = 0.0
 
     def __post_init__(self):
         super().__post_init__()
@@ -94,11 +85,6 @@ class BCConfig(PolicyConfig):
             raise ValueError(f"frame_scale: got {self.frame_scale} (expected > 0, m)")
         if not self.relative_scale > 0:
             raise ValueError(f"relative_scale: got {self.relative_scale} (expected > 0, m)")
-        if self.root_noise < 0 or self.root_noise_deg < 0:
-            raise ValueError(
-                f"root_noise: got {self.root_noise} and root_noise_deg: got "
-                f"{self.root_noise_deg} (expected >= 0)"
-            )
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout: got {self.dropout} (expected 0 <= dropout < 1)")
 

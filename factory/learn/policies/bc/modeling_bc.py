@@ -26,13 +26,7 @@ from factory.dataset import features
 from factory.learn.policies.bc.configuration_bc import BCConfig
 from factory.learn.policies.bc.processor_bc import make_bc_processors
 from factory.learn.policies.chunking import History, make_executor
-from factory.learn.policies.frames import (
-    TableFrame,
-    mat_to_quat,
-    quat_to_mat,
-    rotvec_to_mat,
-    table_frame,
-)
+from factory.learn.policies.frames import TableFrame, quat_to_mat, table_frame
 from factory.learn.policies.pretrained import FeatureSpec, Policy
 
 POS = slice(0, 3)  # the wrist target's position within an action, and the root's in a state
@@ -143,31 +137,12 @@ class BCPolicy(Policy):
             `observation.environment_state` (B, K, 7), `observation.images.<cam>`
             (B, K, 3, h, w), `action` (B, H, na), `action_is_pad` (B, H).
         """
-        batch, _ = self._inputs(self._jitter(batch))
+        batch, _ = self._inputs(batch)
         target = batch[features.ACTION]  # (B, H, na)
         error = (self._chunk(batch) - target) ** 2  # (B, H, na)
         real = (~batch[features.ACTION_IS_PAD]).to(error.dtype)  # (B, H)
         loss = (error.mean(-1) * real).sum() / real.sum().clamp(min=1.0)
         return loss, {"l2": float(loss.detach())}
-
-    def _jitter(self, batch: dict[str, Any]) -> dict[str, Any]:
-        """Return the batch with each window's observed hand root moved and turned at random.
-
-        One offset and one turn per window (`root_noise`, `root_noise_deg`), the same over
-        its steps; the actions, the other observations and the recorded units are kept.
-        """
-        cfg = self.config
-        if not (cfg.root_noise or cfg.root_noise_deg):
-            return batch
-        state = batch[features.OBS_STATE]  # (B, K, 7 + n)
-        shape = (len(state), 1, 3)
-        shift = torch.randn(shape, dtype=state.dtype) * cfg.root_noise
-        turn = rotvec_to_mat(
-            torch.randn(shape, dtype=state.dtype) * math.radians(cfg.root_noise_deg)
-        )
-        quat = mat_to_quat(turn @ quat_to_mat(state[..., QUAT]))
-        moved = torch.cat([state[..., POS] + shift, quat, state[..., QUAT.stop :]], dim=-1)
-        return {**batch, features.OBS_STATE: moved}
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Any]) -> torch.Tensor:
