@@ -1,11 +1,12 @@
 # Behaviour cloning at data scale, sized for 2 CPU cores in about an hour: LEAP tabletop
 # episodes on the procedural set and the 50 household objects (74; 80 % of them to train
 # on, 20 % held out), grasps synthesised for the object's most probable rest pose on the
-# table (16 per object), four episodes per validated grasp from their own starts and
-# operators (`episodes_per_grasp`), DexScrew's BC in the object's table frame with its
+# table (16 per object), four episodes per validated grasp (`episodes_per_grasp`), each
+# from its own start over the object reaching for the grasp turned least from the hand
+# (`grasp_choice: nearest`), DexScrew's BC in the object's table frame with its
 # ablation variants (tactile on/off x history K = 5 / 1), closed-loop evaluation on the
 # held-out objects beside the expert-replay baseline, and the report.
-#   factory run pipelines/bc_leap.yaml --jobs 2          (2 CPU cores)
+#   factory run pipelines/bc_leap.yaml --jobs 2          (2 CPU cores, about 40 min)
 #   factory run pipelines/bc_leap.yaml --device cuda     (NVIDIA H100 / H200)
 # The BC reads no camera, so episodes record none (set trajectories.cameras for policies
 # that do).
