@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from factory.geometry.rotations import quat_to_mat
 from factory.sim.scene import HAND_PREFIX
 from factory.sim.types import Scene
 
@@ -331,10 +332,8 @@ def object_box(scene: Scene) -> np.ndarray:
     signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1], indexing="ij")).reshape(3, 8).T
     aabb = model.geom_aabb[geoms]  # (G, 6): centre, half-size, geom frame
     corners = aabb[:, None, :3] + signs[None] * aabb[:, None, 3:]  # (G, 8, 3)
-    rot = np.zeros((len(geoms), 9))
-    for i, g in enumerate(geoms):  # a handful of pieces, once per episode
-        mujoco.mju_quat2Mat(rot[i], model.geom_quat[g])
-    points = np.einsum("gij,gkj->gki", rot.reshape(-1, 3, 3), corners) + model.geom_pos[geoms, None]
+    rot = quat_to_mat(model.geom_quat[geoms])  # (G, 3, 3)
+    points = np.einsum("gij,gkj->gki", rot, corners) + model.geom_pos[geoms, None]
     lo, hi = points.reshape(-1, 3).min(0), points.reshape(-1, 3).max(0)
     return np.concatenate([(lo + hi) / 2, (hi - lo) / 2])
 

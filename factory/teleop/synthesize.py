@@ -208,14 +208,13 @@ def synthesize(
         else:
             candidates = np.flatnonzero(feasible[:, placements[i].rest_index])
         poses = _in_world(placements[i], tabletop, (pregrasp, grasp, squeeze), candidates)
-        directions = [palm_approach(model, p[0]) for p in poses]
-        k, track = _operator(pack, poses, directions, operator, rng, tabletop, starts[i])
+        k, direction, track = _operator(pack, poses, operator, rng, tabletop, starts[i])
         source[i] = candidates[k]
         if track is None:
             no_approach.append(int(source[i]))
             continue
         tracks[int(i)] = track
-        approach[i] = directions[k]
+        approach[i] = direction
     if not tracks:
         return Synthesized([], infeasible, no_approach)
     order = sorted(tracks)
@@ -334,21 +333,20 @@ def nearest_orientation(quat: np.ndarray, candidates: np.ndarray) -> int:
     return int(np.argmax(np.abs(candidates @ quat)))  # the smallest rotation angle between
 
 
-def _operator(pack, poses, approaches, operator, rng, tabletop, object_pose):
+def _operator(pack, poses, operator, rng, tabletop, object_pose):
     """Draw an operator track onto one of the candidate grasps `poses`.
 
     Args:
         pack: the hand pack.
         poses: per candidate its world [pre-grasp, grasp, squeeze].
-        approaches: per candidate its world approach direction (3,).
         operator: the operator's motion model.
         rng: random generator.
         tabletop: the table (`Tabletop`), None when floating.
         object_pose: (7,) the object's start pose, world.
 
     Returns:
-        (candidate index, its track), or (candidate index, None) when the reach found no
-        clear approach. Floating, or `start: approach`, the operator reaches for the
+        (candidate index, its world approach direction (3,), its track); the track is None
+        when the reach found no clear approach. Floating, or `start: approach`, the operator reaches for the
         first candidate. On a table the operator starts only where the whole reach keeps
         the hand clear of it (the same sphere check as the grasps', on every step of the
         reach with its wider fingers): a start is drawn again until the reach clears, at
@@ -357,33 +355,37 @@ def _operator(pack, poses, approaches, operator, rng, tabletop, object_pose):
         the operator reaches for the candidate whose pre-grasp is turned least from it.
     """
     if tabletop is None:
-        return 0, operator_track(*poses[0], approaches[0], operator, rng)
+        approach = palm_approach(pack.model, poses[0][0])
+        return 0, approach, operator_track(*poses[0], approach, operator, rng)
     from factory.geometry.rest import RestPose
     from factory.grasp.tabletop import table_clearance
 
     # Poses already in the table frame: an identity rest pose at the table plane.
     flat = RestPose(quat=np.array([1.0, 0, 0, 0]), height=0.0, probability=1.0)
     if operator.start == "above":
-        palm, palm_approach, _ = palm_frame(pack)
+        palm, palm_axis, _ = palm_frame(pack)
         centre = object_centre(object_pose, tabletop.vertices)
         orientations = np.stack([p[0][3:7] for p in poses])
     k = 0
+    approach = {}  # candidate -> its approach direction, for the candidates reached for
     for _ in range(APPROACH_TRIES):
         start = None
         if operator.start == "above":
             start = hand_above(
-                palm, palm_approach, centre, tabletop.table.height, operator.distance,
+                palm, palm_axis, centre, tabletop.table.height, operator.distance,
                 operator.cone_deg, rng,
             )  # fmt: skip
             if start is None:
                 continue
             k = nearest_orientation(start[1], orientations)
-        track = operator_track(*poses[k], approaches[k], operator, rng, start=start)
+        if k not in approach:
+            approach[k] = palm_approach(pack.model, poses[k][0])
+        track = operator_track(*poses[k], approach[k], operator, rng, start=start)
         reach = track.phase == Phase.APPROACH
         path = np.concatenate(
             [track.wrist_pos[reach], track.wrist_quat[reach], track.finger_q[reach]], axis=1
         )
         path[:, 2] -= tabletop.table.height
         if table_clearance(pack.model, path, path, path, flat, 0.0, distance=0.0).feasible.all():
-            return k, track
-    return k, None
+            return k, approach[k], track
+    return k, approach.get(k), None
